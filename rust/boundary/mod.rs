@@ -1,0 +1,2 @@
+//! Solid boundaries.
+pub mod adami;

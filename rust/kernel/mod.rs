@@ -1,0 +1,3 @@
+//! Smoothing kernels.
+pub mod wendland_c2;
+pub use wendland_c2::WendlandC2;

@@ -1,0 +1,63 @@
+//! # rsph — δ-SPH for violent free-surface flows
+//!
+//! A 2D weakly compressible SPH solver (δ-SPH) with Adami dummy-particle walls, written for
+//! multi-droplet impact on a free surface (Zheng, Zhou & Zhang 2024, Chinese J. Comput. Mech.
+//! 41(6)). The model in one page:
+//!
+//! ```text
+//! Dρ_i/Dt = ρ_i Σ_j u_ij·∇_iW_ij V_j + δ h c0 D_i                       continuity + δ-term
+//! Du_i/Dt = −(1/ρ_i) Σ_j (p_i + p_j) ∇_iW_ij V_j + g
+//!           + α h c0 (ρ0/ρ_i) Σ_j π_ij ∇_iW_ij V_j − β((D−s)/D)² u_i      momentum
+//! p       = c0² (ρ − ρ0)                                               equation of state
+//! ```
+//!
+//! | module | term |
+//! |---|---|
+//! | [`kernel::wendland_c2`] | Wendland C2 kernel `W`, `∇W` |
+//! | [`neighbors`] | cell-linked list and its brute-force twin |
+//! | [`physics::equation_of_state`] | linear EOS |
+//! | [`physics::renormalisation`] | `L_i`, renormalised `⟨∇ρ⟩ᴸ` |
+//! | [`physics::continuity`] | velocity divergence |
+//! | [`physics::density_diffusion`] | Antuono δ-term |
+//! | [`physics::momentum`], [`physics::viscosity`] | pressure, artificial viscosity |
+//! | [`physics::damping`] | wall damping zones |
+//! | [`boundary::adami`] | wall pressure extrapolation |
+//! | [`integrator`] | predictor–corrector, CFL step |
+//! | [`forces`] | the neighbour passes that assemble the right-hand side |
+//! | [`simulation`] | state, stepping, divergence detection, probes, energies |
+//! | [`cluster`] | connected components for the impact metrics |
+//!
+//! Determinism: every hot loop is a per-particle gather over a fixed neighbour order, and the
+//! only parallel reductions are maxima, so results are bitwise identical for any thread count.
+//!
+//! ## References
+//! - Adami, Hu, Adams (2012), J. Comput. Phys. 231, 7057, doi:10.1016/j.jcp.2012.05.005
+//! - Antuono, Colagrossi, Marrone, Molteni (2010), Comput. Phys. Commun. 181, 532,
+//!   doi:10.1016/j.cpc.2009.11.002
+//! - Marrone, Antuono, Colagrossi, Colicchio, Le Touzé, Graziani (2011), Comput. Methods Appl.
+//!   Mech. Eng. 200, 1526, doi:10.1016/j.cma.2010.12.016
+//! - Dehnen, Aly (2012), MNRAS 425, 1068, doi:10.1111/j.1365-2966.2012.21439.x
+//! - Monaghan (1989), J. Comput. Phys. 82, 1, doi:10.1016/0021-9991(89)90032-6
+//! - Monaghan (1992), Annu. Rev. Astron. Astrophys. 30, 543,
+//!   doi:10.1146/annurev.aa.30.090192.002551
+#![warn(missing_docs)]
+
+pub mod boundary;
+pub mod cluster;
+pub mod error;
+pub mod forces;
+pub mod integrator;
+pub mod kernel;
+pub mod math;
+pub mod neighbors;
+pub mod physics;
+pub mod simulation;
+
+pub use boundary::adami::WallSlip;
+pub use error::{ConfigError, Diverged, DivergenceKind};
+pub use math::{Real, Vec2};
+pub use physics::damping::DampingZone;
+pub use simulation::{InitialState, Params, Simulation};
+
+#[cfg(feature = "python")]
+mod python;

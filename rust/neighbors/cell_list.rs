@@ -1,0 +1,314 @@
+//! Cell-linked list on a fixed rectangular grid.
+//!
+//! The grid covers `[lo, hi]` with square cells of side `cell_size` (the solver uses
+//! `cell_size = 2h`, the kernel support). A particle at `r` lives in cell
+//! `(⌊(r_x − lo_x)/s⌋, ⌊(r_y − lo_y)/s⌋)`, clamped to the grid. Clamping keeps the search exact
+//! for points outside the grid: it never increases the index distance between two points, so two
+//! points closer than `s` still sit in the same or adjacent cells.
+//!
+//! Building is a stable counting sort (count per cell, prefix sum, scatter), O(N) and
+//! allocation-free after the first build with the same particle count.
+
+use crate::math::{Real, Vec2};
+use rayon::prelude::*;
+
+/// A cell-linked list over a fixed grid.
+#[derive(Debug, Clone)]
+pub struct CellList {
+    lo: Vec2,
+    inv_cell: Real,
+    cell_size: Real,
+    nx: usize,
+    ny: usize,
+    /// `cell_start[c]..cell_start[c + 1]` indexes `sorted` for the particles of cell `c`.
+    cell_start: Vec<u32>,
+    /// Particle indices ordered by cell, increasing index inside a cell.
+    sorted: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl CellList {
+    /// An empty list over `[lo, hi]` with cells of side `cell_size > 0`.
+    pub fn new(lo: Vec2, hi: Vec2, cell_size: Real) -> Self {
+        assert!(cell_size > 0.0 && cell_size.is_finite());
+        let extent = (hi - lo).max(Vec2::ZERO);
+        let nx = ((extent.x / cell_size).ceil() as usize).max(1);
+        let ny = ((extent.y / cell_size).ceil() as usize).max(1);
+        Self {
+            lo,
+            inv_cell: 1.0 / cell_size,
+            cell_size,
+            nx,
+            ny,
+            cell_start: vec![0; nx * ny + 1],
+            sorted: Vec::new(),
+            cell_of: Vec::new(),
+        }
+    }
+
+    /// Side of a cell; the largest search radius this list answers exactly.
+    pub fn cell_size(&self) -> Real {
+        self.cell_size
+    }
+
+    /// Number of cells along x and y.
+    pub fn dims(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
+
+    #[inline]
+    fn cell_coords(&self, p: Vec2) -> (usize, usize) {
+        let fx = ((p.x - self.lo.x) * self.inv_cell).floor();
+        let fy = ((p.y - self.lo.y) * self.inv_cell).floor();
+        // NaN maps to 0 through the `as` cast; the solver stops on non-finite values anyway.
+        let cx = (fx.max(0.0) as usize).min(self.nx - 1);
+        let cy = (fy.max(0.0) as usize).min(self.ny - 1);
+        (cx, cy)
+    }
+
+    /// Sort `positions` into cells.
+    pub fn build(&mut self, positions: &[Vec2]) {
+        let n = positions.len();
+        self.cell_of.resize(n, 0);
+        self.sorted.resize(n, 0);
+        let (nx, lo, inv, nxm, nym) = (self.nx, self.lo, self.inv_cell, self.nx - 1, self.ny - 1);
+        self.cell_of
+            .par_iter_mut()
+            .zip(positions.par_iter())
+            .for_each(|(c, p)| {
+                let fx = ((p.x - lo.x) * inv).floor();
+                let fy = ((p.y - lo.y) * inv).floor();
+                let cx = (fx.max(0.0) as usize).min(nxm);
+                let cy = (fy.max(0.0) as usize).min(nym);
+                *c = (cy * nx + cx) as u32;
+            });
+        self.cell_start.iter_mut().for_each(|c| *c = 0);
+        for &c in &self.cell_of {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for c in 1..self.cell_start.len() {
+            self.cell_start[c] += self.cell_start[c - 1];
+        }
+        // Scatter with a running cursor per cell; reuse `sorted` as output. Increasing i keeps
+        // the sort stable, so each cell lists its particles in increasing index.
+        let ncell = self.nx * self.ny;
+        let mut cursor: Vec<u32> = self.cell_start[..ncell].to_vec();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let slot = &mut cursor[c as usize];
+            self.sorted[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+    }
+
+    /// Calls `f(j)` for every particle in the 3×3 block of cells around `point`, in the fixed
+    /// order described in the module doc. Candidates only: the caller checks the distance.
+    #[inline]
+    pub fn for_each_candidate(&self, point: Vec2, mut f: impl FnMut(u32)) {
+        let (cx, cy) = self.cell_coords(point);
+        let y0 = cy.saturating_sub(1);
+        let y1 = (cy + 1).min(self.ny - 1);
+        let x0 = cx.saturating_sub(1);
+        let x1 = (cx + 1).min(self.nx - 1);
+        for y in y0..=y1 {
+            // Cells x0..=x1 of one row are contiguous in `sorted`.
+            let row = y * self.nx;
+            let start = self.cell_start[row + x0] as usize;
+            let end = self.cell_start[row + x1 + 1] as usize;
+            for &j in &self.sorted[start..end] {
+                f(j);
+            }
+        }
+    }
+
+    /// Calls `f(j, r_ij, |r_ij|)` with `r_ij = point − r_j` for every particle `j` with
+    /// `|r_ij| < radius`. Panics in debug builds if `radius` exceeds the cell size.
+    #[inline]
+    pub fn for_each_neighbor(
+        &self,
+        positions: &[Vec2],
+        point: Vec2,
+        radius: Real,
+        mut f: impl FnMut(u32, Vec2, Real),
+    ) {
+        debug_assert!(radius <= self.cell_size * (1.0 + 1e-12));
+        let r2 = radius * radius;
+        self.for_each_candidate(point, |j| {
+            let d = point - positions[j as usize];
+            let d2 = d.length_squared();
+            if d2 < r2 {
+                f(j, d, d2.sqrt());
+            }
+        });
+    }
+
+    /// Indices of the particles within `radius` of `point`, in the fixed order.
+    pub fn neighbors_of_point(&self, positions: &[Vec2], point: Vec2, radius: Real) -> Vec<u32> {
+        let mut out = Vec::new();
+        self.for_each_neighbor(positions, point, radius, |j, _, _| out.push(j));
+        out
+    }
+}
+
+/// Per-particle neighbour lists, rebuilt in place (each list keeps its capacity, so after the
+/// first few steps a rebuild allocates nothing).
+#[derive(Debug, Clone, Default)]
+pub struct NeighborLists {
+    lists: Vec<Vec<u32>>,
+}
+
+impl NeighborLists {
+    /// Rebuild: for each query `i` in `0..n_query` (the first `n_query` entries of `positions`),
+    /// every `j ≠ i` with `|r_i − r_j| < radius` and `keep(j)`, in the cell list's fixed order.
+    pub fn rebuild(
+        &mut self,
+        cells: &CellList,
+        positions: &[Vec2],
+        n_query: usize,
+        radius: Real,
+        keep: impl Fn(u32) -> bool + Sync,
+    ) {
+        self.lists.resize_with(n_query, Vec::new);
+        self.lists.par_iter_mut().enumerate().for_each(|(i, list)| {
+            list.clear();
+            let p = positions[i];
+            cells.for_each_neighbor(positions, p, radius, |j, _, _| {
+                if j as usize != i && keep(j) {
+                    list.push(j);
+                }
+            });
+        });
+    }
+
+    /// Rebuild for query points given separately (`queries[k]` against `positions`).
+    pub fn rebuild_for_points(
+        &mut self,
+        cells: &CellList,
+        positions: &[Vec2],
+        queries: &[Vec2],
+        radius: Real,
+        keep: impl Fn(u32) -> bool + Sync,
+    ) {
+        self.lists.resize_with(queries.len(), Vec::new);
+        self.lists.par_iter_mut().enumerate().for_each(|(k, list)| {
+            list.clear();
+            cells.for_each_neighbor(positions, queries[k], radius, |j, _, _| {
+                if keep(j) {
+                    list.push(j);
+                }
+            });
+        });
+    }
+
+    /// Neighbours of query `i`.
+    #[inline]
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.lists[i]
+    }
+
+    /// Number of query particles.
+    pub fn len(&self) -> usize {
+        self.lists.len()
+    }
+
+    /// True when there are no query particles.
+    pub fn is_empty(&self) -> bool {
+        self.lists.is_empty()
+    }
+
+    /// Total number of stored pairs.
+    pub fn total_pairs(&self) -> usize {
+        self.lists.iter().map(Vec::len).sum()
+    }
+
+    /// Bytes held by the lists (capacity, including headers).
+    pub fn heap_bytes(&self) -> usize {
+        self.lists.capacity() * std::mem::size_of::<Vec<u32>>()
+            + self.lists.iter().map(|l| l.capacity() * 4).sum::<usize>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::brute_force;
+    use super::*;
+    use rand::{rngs::SmallRng, Rng, SeedableRng};
+
+    fn sorted(mut v: Vec<u32>) -> Vec<u32> {
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn equals_brute_force_on_random_clouds() {
+        let mut rng = SmallRng::seed_from_u64(7);
+        for trial in 0..20 {
+            let n = 50 + 40 * trial;
+            let radius = 0.03 + 0.01 * (trial % 5) as Real;
+            let pts: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(rng.random::<Real>(), rng.random::<Real>() * 0.7))
+                .collect();
+            // Grid deliberately smaller than the cloud on one side to exercise clamping.
+            let mut cl = CellList::new(Vec2::new(0.1, -0.05), Vec2::new(1.0, 0.6), radius);
+            cl.build(&pts);
+            let reference = brute_force::all_neighbors(&pts, radius);
+            let mut lists = NeighborLists::default();
+            lists.rebuild(&cl, &pts, n, radius, |_| true);
+            for i in 0..n {
+                assert_eq!(
+                    sorted(lists.of(i).to_vec()),
+                    reference[i],
+                    "trial {trial} particle {i}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn support_edge_is_strict() {
+        // Pairs at 0.9999·2h (in), exactly 2h (out) and 1.0001·2h (out), along several
+        // directions and across cell boundaries.
+        // Dyadic h and base point: along the x axis the exactly-2h pair is exact in binary.
+        let h = 1.0 / 128.0;
+        let radius = 2.0 * h;
+        for (k, &angle) in [0.0, 0.3, 1.0, std::f64::consts::FRAC_PI_2, 2.5].iter().enumerate() {
+            let dir = Vec2::new((angle as Real).cos(), (angle as Real).sin());
+            let base = Vec2::new(0.25 + 0.0137 * k as Real, 0.25 - 0.0071 * k as Real);
+            let pts = vec![
+                base,
+                base + dir * (0.9999 * radius),
+                base + dir * radius,
+                base + dir * (1.0001 * radius),
+                base - dir * (0.9999 * radius),
+            ];
+            let mut cl = CellList::new(Vec2::ZERO, Vec2::new(0.5, 0.5), radius);
+            cl.build(&pts);
+            let got = sorted(cl.neighbors_of_point(&pts, base, radius));
+            let reference = brute_force::neighbors_of_point(&pts, base, radius);
+            assert_eq!(got, reference);
+            assert!(got.contains(&1) && got.contains(&4) && !got.contains(&3));
+            // Exactly-2h pair: whatever rounding gives, both searches agree (checked above);
+            // with exact arithmetic along the axis it is excluded.
+            if k == 0 {
+                assert!(!got.contains(&2));
+            }
+        }
+    }
+
+    #[test]
+    fn order_is_fixed_and_stable() {
+        let pts: Vec<Vec2> = (0..100)
+            .map(|i| {
+                Vec2::new(
+                    (i % 10) as Real * 0.01 + 0.005,
+                    (i / 10) as Real * 0.01 + 0.005,
+                )
+            })
+            .collect();
+        let mut cl = CellList::new(Vec2::ZERO, Vec2::new(0.1, 0.1), 0.02);
+        cl.build(&pts);
+        let a = cl.neighbors_of_point(&pts, Vec2::new(0.05, 0.05), 0.02);
+        cl.build(&pts);
+        let b = cl.neighbors_of_point(&pts, Vec2::new(0.05, 0.05), 0.02);
+        assert_eq!(a, b);
+    }
+}

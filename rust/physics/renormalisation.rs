@@ -1,0 +1,157 @@
+//! Renormalisation matrix and renormalised density gradient (Randles & Libersky 1996,
+//! doi:10.1016/S0045-7825(96)01090-0; used in the δ-term by Antuono et al. 2010 and Marrone et
+//! al. 2011, doi:10.1016/j.cma.2010.12.016):
+//!
+//! ```text
+//! A_i        = Σ_j ∇_i W_ij ⊗ (r_j − r_i) V_j            (2×2, (A)_ab = Σ ∂_a W (r_j − r_i)_b V_j)
+//! L_i        = A_i⁻¹
+//! ⟨∇ρ⟩ᴸ_i    = L_i Σ_j (ρ_j − ρ_i) ∇_i W_ij V_j
+//! ```
+//!
+//! Index order: the spec writes `L_i = [Σ (r_j − r_i) ⊗ ∇_i W_ij V_j]⁻¹`; whether that is `A` or
+//! its transpose depends on the ⊗ convention. We take the one that makes the gradient exact for
+//! any linear field (Σ (ρ_j − ρ_i) ∇W V_j = A c when ρ = c·r), proven by a test to 1e-10 on a
+//! jittered lattice. On a full, regular support `A ≈ I`.
+//!
+//! Fallback (our choice, as SPEC §1 suggests): where the smallest eigenvalue of the symmetric
+//! part of `A` is below [`L_EIGEN_THRESHOLD`] = 0.2 (it is ≈ 1 with full support, ≈ 0.5 at a
+//! flat free surface, ≈ 0.25 in a corner), or `det A` is not positive, `L_i = I`. Such
+//! particles — splash fragments, thin sheets — have too few neighbours for the inverse to be
+//! trusted, and an ill-conditioned `L` would amplify noise into the δ-term.
+
+use crate::math::{Mat2, Real, Vec2};
+
+/// Smallest admissible eigenvalue of `sym(A_i)` before `L_i` falls back to the identity.
+pub const L_EIGEN_THRESHOLD: Real = 0.2;
+
+/// One neighbour's contribution to `A_i`: `∇_i W_ij ⊗ (r_j − r_i) V_j` as a column-major matrix.
+#[inline]
+pub fn matrix_pair(grad_w: Vec2, r_ji: Vec2, v_j: Real) -> Mat2 {
+    let g = grad_w * v_j;
+    Mat2::from_cols(g * r_ji.x, g * r_ji.y)
+}
+
+/// Smallest eigenvalue of the symmetric part of `a`.
+#[inline]
+pub fn min_sym_eigenvalue(a: Mat2) -> Real {
+    let (a11, a22) = (a.x_axis.x, a.y_axis.y);
+    let off = 0.5 * (a.y_axis.x + a.x_axis.y);
+    let mean = 0.5 * (a11 + a22);
+    let dev = (0.25 * (a11 - a22) * (a11 - a22) + off * off).sqrt();
+    mean - dev
+}
+
+/// `L_i = A_i⁻¹`, or the identity when `A_i` fails the conditioning test. The flag is `true`
+/// when the inverse was used.
+#[inline]
+pub fn correction_matrix(a: Mat2) -> (Mat2, bool) {
+    let det = a.determinant();
+    if !(det > 0.0) || min_sym_eigenvalue(a) < L_EIGEN_THRESHOLD {
+        (Mat2::IDENTITY, false)
+    } else {
+        (a.inverse(), true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::WendlandC2;
+    use rand::{rngs::SmallRng, Rng, SeedableRng};
+
+    /// Square lattice of `n×n` points with spacing `dx`, optionally jittered by `jitter·dx`.
+    fn lattice(n: usize, dx: Real, jitter: Real, seed: u64) -> Vec<Vec2> {
+        let mut rng = SmallRng::seed_from_u64(seed);
+        let mut pts = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let base = Vec2::new((i as Real + 0.5) * dx, (j as Real + 0.5) * dx);
+                let d = Vec2::new(rng.random::<Real>() - 0.5, rng.random::<Real>() - 0.5);
+                pts.push(base + d * (jitter * dx));
+            }
+        }
+        pts
+    }
+
+    fn a_matrix_and_raw_gradient(
+        pts: &[Vec2],
+        i: usize,
+        k: &WendlandC2,
+        v: Real,
+        field: impl Fn(Vec2) -> Real,
+    ) -> (Mat2, Vec2) {
+        let mut a = Mat2::ZERO;
+        let mut g = Vec2::ZERO;
+        for (j, &pj) in pts.iter().enumerate() {
+            if j == i {
+                continue;
+            }
+            let r_ij = pts[i] - pj;
+            let r = r_ij.length();
+            if r >= k.support() {
+                continue;
+            }
+            let gw = k.gradient(r_ij, r);
+            a += matrix_pair(gw, -r_ij, v);
+            g += gw * ((field(pj) - field(pts[i])) * v);
+        }
+        (a, g)
+    }
+
+    #[test]
+    fn linear_density_gradient_is_exact_on_jittered_lattice() {
+        let dx = 0.01;
+        let k = WendlandC2::new(2.0 * dx);
+        let pts = lattice(20, dx, 0.4, 11);
+        let c = Vec2::new(3.7, -12.5);
+        let field = |p: Vec2| 1000.0 + c.dot(p);
+        for i in [105, 190, 210, 250, 295] {
+            let (a, g) = a_matrix_and_raw_gradient(&pts, i, &k, dx * dx, field);
+            let (l, used) = correction_matrix(a);
+            assert!(used);
+            let grad = l * g;
+            assert!(
+                (grad - c).length() < 1e-10 * c.length(),
+                "particle {i}: {grad:?} vs {c:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn matrix_is_close_to_identity_inside_regular_lattice() {
+        // Wendland C2 with h = 2 dx on a regular lattice: the deviation of A from I is the
+        // quadrature error of ∫ x ∂_x W = −1 on the lattice, measured 8.0e-4 — we assert 1e-3.
+        // With h = 1.3 dx the lattice resolves the kernel less well: measured 2.6e-2, assert 5e-2.
+        for &(hf, tol) in &[(2.0, 1e-3), (1.3, 5e-2)] {
+            let dx = 0.01;
+            let k = WendlandC2::new(hf * dx);
+            let pts = lattice(21, dx, 0.0, 0);
+            let centre = 10 * 21 + 10;
+            let (a, _) = a_matrix_and_raw_gradient(&pts, centre, &k, dx * dx, |_| 0.0);
+            let dev = (a - Mat2::IDENTITY).abs().to_cols_array();
+            let max_dev = dev.iter().cloned().fold(0.0, Real::max);
+            assert!(max_dev < tol, "h/dx = {hf}: max |A − I| = {max_dev}");
+            println!("h/dx = {hf}: max |A − I| = {max_dev:.3e}");
+        }
+    }
+
+    #[test]
+    fn falls_back_at_free_surface_corner_and_isolated() {
+        let dx = 0.01;
+        let k = WendlandC2::new(2.0 * dx);
+        let pts = lattice(21, dx, 0.0, 0);
+        // Corner particle: smallest eigenvalue ≈ 0.25 → inverse still used, just.
+        let (a_corner, _) = a_matrix_and_raw_gradient(&pts, 0, &k, dx * dx, |_| 0.0);
+        let e = min_sym_eigenvalue(a_corner);
+        assert!(e > 0.15 && e < 0.4, "corner eigenvalue {e}");
+        // Edge (flat free surface): ≈ 0.5.
+        let (a_edge, _) = a_matrix_and_raw_gradient(&pts, 10 * 21 + 20, &k, dx * dx, |_| 0.0);
+        let e = min_sym_eigenvalue(a_edge);
+        assert!(e > 0.4 && e < 0.6, "edge eigenvalue {e}");
+        // Two isolated particles: rank one, singular → identity.
+        let pair = vec![Vec2::ZERO, Vec2::new(dx, 0.0)];
+        let (a_pair, _) = a_matrix_and_raw_gradient(&pair, 0, &k, dx * dx, |_| 0.0);
+        let (l, used) = correction_matrix(a_pair);
+        assert!(!used && l == Mat2::IDENTITY);
+    }
+}

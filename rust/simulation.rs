@@ -1,0 +1,849 @@
+//! The simulation: owns the particle state and buffers, validates input, advances in time,
+//! detects divergence, and answers diagnostics (probes, energies).
+//!
+//! Divergence is detected after every step: a non-finite position, velocity or density, a
+//! density ratio `ρ/ρ0` outside the band (default [0.75, 1.25] — at the Mach number 0.1 this
+//! solver is run at, density varies by ≈ 1 % and impact peaks by ≈ 10 %; a 25 % change means
+//! the weakly compressible model has broken down), or a fluid particle outside the domain. The
+//! error names the step, time and particle, and the state is kept as it was for inspection;
+//! further steps are refused.
+//!
+//! Domain (default): the bounding box of all initial particles, enlarged by `2h` at the sides
+//! and bottom and by the box height (at least `1 m`) at the top when there are walls (a fluid
+//! particle beyond the wall layers has crossed a wall); enlarged by the box's largest extent on
+//! every side when there are none.
+
+use crate::boundary::adami::WallSlip;
+use crate::error::{ConfigError, Diverged, DivergenceKind};
+use crate::forces::{self, Model, StageTimes, StateRef, Workspace};
+use crate::integrator::{predictor_corrector, timestep};
+use crate::kernel::WendlandC2;
+use crate::math::{Real, Vec2};
+use crate::neighbors::CellList;
+use crate::physics::damping::DampingZone;
+use crate::physics::energy;
+use crate::physics::equation_of_state::LinearEos;
+use std::time::{Duration, Instant};
+
+/// Allowed range of `h_factor = h/dx`.
+pub const H_FACTOR_RANGE: (Real, Real) = (1.0, 4.0);
+/// Largest number of grid cells the domain may need (guards against a tiny `dx` or a huge
+/// domain exhausting memory).
+pub const MAX_CELLS: usize = 50_000_000;
+
+/// Solver parameters. Defaults match `rsph.Simulation`.
+#[derive(Debug, Clone)]
+pub struct Params {
+    /// Lattice spacing [m]; particle mass `m_i = ρ_i(0) dx²`.
+    pub dx: Real,
+    /// Artificial speed of sound [m/s].
+    pub c0: Real,
+    /// Reference density [kg/m³].
+    pub rho0: Real,
+    /// `h / dx`.
+    pub h_factor: Real,
+    /// Gravity [m/s²].
+    pub gravity: Vec2,
+    /// δ-term coefficient.
+    pub delta: Real,
+    /// Artificial viscosity coefficient.
+    pub alpha: Real,
+    /// Acoustic CFL number.
+    pub cfl: Real,
+    /// Force (acceleration) CFL number.
+    pub cfl_force: Real,
+    /// Wall slip condition.
+    pub wall_slip: WallSlip,
+    /// Clamp `p_w ≥ 0`.
+    pub clamp_wall_pressure: bool,
+    /// Damping zones.
+    pub damping: Vec<DampingZone>,
+    /// Allowed `ρ/ρ0` band.
+    pub density_band: (Real, Real),
+    /// Domain `[xmin, ymin, xmax, ymax]`, or the default described in the module doc.
+    pub domain: Option<[Real; 4]>,
+    /// Worker threads (`None`: all cores).
+    pub threads: Option<usize>,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            dx: 0.01,
+            c0: 31.3,
+            rho0: 1000.0,
+            h_factor: 2.0,
+            gravity: Vec2::new(0.0, -9.81),
+            delta: 0.1,
+            alpha: 0.02,
+            cfl: 0.25,
+            cfl_force: 0.25,
+            wall_slip: WallSlip::FreeSlip,
+            clamp_wall_pressure: true,
+            damping: Vec::new(),
+            density_band: (0.75, 1.25),
+            domain: None,
+            threads: None,
+        }
+    }
+}
+
+/// Initial particle data.
+#[derive(Debug, Clone, Default)]
+pub struct InitialState {
+    /// Fluid positions.
+    pub fluid_positions: Vec<Vec2>,
+    /// Wall positions.
+    pub wall_positions: Vec<Vec2>,
+    /// Fluid velocities (empty: zeros).
+    pub fluid_velocities: Vec<Vec2>,
+    /// Fluid pressure (empty: zeros).
+    pub fluid_pressure: Vec<Real>,
+    /// Fluid masses (empty: `ρ_i(0) dx²`). Used by restarts to carry masses over exactly.
+    pub fluid_masses: Vec<Real>,
+    /// Fluid densities overriding `fluid_pressure` (empty: from the EOS). Used by restarts.
+    pub fluid_densities: Vec<Real>,
+}
+
+/// A δ-SPH simulation.
+pub struct Simulation {
+    params: Params,
+    model: Model,
+    domain: [Real; 4],
+    pos: Vec<Vec2>,
+    vel: Vec<Vec2>,
+    rho: Vec<Real>,
+    mass: Vec<Real>,
+    wall_pos: Vec<Vec2>,
+    acc: Vec<Vec2>,
+    drho: Vec<Real>,
+    half_pos: Vec<Vec2>,
+    half_vel: Vec<Vec2>,
+    half_rho: Vec<Real>,
+    ws: Workspace,
+    time: Real,
+    n_steps: u64,
+    dt: Real,
+    diverged: Option<Diverged>,
+    pool: rayon::ThreadPool,
+    stage_times: StageTimes,
+}
+
+fn check_finite_vecs(name: &str, v: &[Vec2]) -> Result<(), ConfigError> {
+    if let Some((i, p)) = v.iter().enumerate().find(|(_, p)| !p.is_finite()) {
+        return Err(ConfigError::new(
+            name,
+            format!("row {i} is ({}, {}); all values must be finite", p.x, p.y),
+        ));
+    }
+    Ok(())
+}
+
+fn check_positive(name: &str, x: Real) -> Result<(), ConfigError> {
+    if !(x.is_finite() && x > 0.0) {
+        return Err(ConfigError::new(
+            name,
+            format!("got {x}; must be a finite number > 0"),
+        ));
+    }
+    Ok(())
+}
+
+fn check_range(name: &str, x: Real, lo: Real, hi: Real) -> Result<(), ConfigError> {
+    if !(x.is_finite() && x >= lo && x <= hi) {
+        return Err(ConfigError::new(
+            name,
+            format!("got {x}; allowed range is [{lo}, {hi}]"),
+        ));
+    }
+    Ok(())
+}
+
+fn bounding_box(points: impl Iterator<Item = Vec2>) -> (Vec2, Vec2) {
+    points.fold(
+        (Vec2::splat(Real::INFINITY), Vec2::splat(Real::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(p), hi.max(p)),
+    )
+}
+
+impl Params {
+    /// Validates every scalar parameter; the message names the parameter.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_positive("dx", self.dx)?;
+        check_positive("c0", self.c0)?;
+        check_positive("rho0", self.rho0)?;
+        check_range(
+            "h_factor",
+            self.h_factor,
+            H_FACTOR_RANGE.0,
+            H_FACTOR_RANGE.1,
+        )?;
+        if !self.gravity.is_finite() {
+            return Err(ConfigError::new(
+                "gravity",
+                format!(
+                    "got {:?}; must be two finite numbers",
+                    self.gravity.to_array()
+                ),
+            ));
+        }
+        check_range("delta", self.delta, 0.0, 1.0)?;
+        check_range("alpha", self.alpha, 0.0, 10.0)?;
+        if !(self.cfl > 0.0 && self.cfl <= 1.0) {
+            return Err(ConfigError::new(
+                "cfl",
+                format!("got {}; allowed range is (0, 1]", self.cfl),
+            ));
+        }
+        if !(self.cfl_force > 0.0 && self.cfl_force <= 1.0) {
+            return Err(ConfigError::new(
+                "cfl_force",
+                format!("got {}; allowed range is (0, 1]", self.cfl_force),
+            ));
+        }
+        let (lo, hi) = self.density_band;
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < 1.0 && hi > 1.0) {
+            return Err(ConfigError::new(
+                "density_band",
+                format!("got ({lo}, {hi}); need 0 < lo < 1 < hi"),
+            ));
+        }
+        for (k, z) in self.damping.iter().enumerate() {
+            let name = format!("damping[{k}]");
+            if !(z.thickness.is_finite() && z.thickness > 0.0) {
+                return Err(ConfigError::new(
+                    name,
+                    format!("thickness is {}; must be > 0", z.thickness),
+                ));
+            }
+            if !(z.beta.is_finite() && z.beta >= 0.0) {
+                return Err(ConfigError::new(
+                    name,
+                    format!("beta is {}; must be a finite number >= 0", z.beta),
+                ));
+            }
+            if !z.face_point.is_finite() || !((z.normal.length() - 1.0).abs() < 1e-9) {
+                return Err(ConfigError::new(
+                    name,
+                    "face point must be finite and the normal a unit vector",
+                ));
+            }
+        }
+        if let Some(t) = self.threads {
+            if t == 0 || t > 1024 {
+                return Err(ConfigError::new(
+                    "threads",
+                    format!("got {t}; must be between 1 and 1024, or None for all cores"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Smoothing length `h = h_factor · dx`.
+    pub fn h(&self) -> Real {
+        self.h_factor * self.dx
+    }
+}
+
+impl Simulation {
+    /// Validates the input and builds a simulation at `t = 0`. The right-hand side is
+    /// evaluated once at the initial state.
+    pub fn new(init: InitialState, params: Params) -> Result<Self, ConfigError> {
+        params.validate()?;
+        let n = init.fluid_positions.len();
+        if n == 0 {
+            return Err(ConfigError::new(
+                "fluid_positions",
+                "got 0 particles; need at least one fluid particle",
+            ));
+        }
+        check_finite_vecs("fluid_positions", &init.fluid_positions)?;
+        check_finite_vecs("wall_positions", &init.wall_positions)?;
+        let vel = if init.fluid_velocities.is_empty() {
+            vec![Vec2::ZERO; n]
+        } else {
+            if init.fluid_velocities.len() != n {
+                return Err(ConfigError::new(
+                    "fluid_velocities",
+                    format!(
+                        "has {} rows; must match fluid_positions ({n})",
+                        init.fluid_velocities.len()
+                    ),
+                ));
+            }
+            check_finite_vecs("fluid_velocities", &init.fluid_velocities)?;
+            init.fluid_velocities.clone()
+        };
+        let eos = LinearEos {
+            c0: params.c0,
+            rho0: params.rho0,
+        };
+        let rho: Vec<Real> = if !init.fluid_densities.is_empty() {
+            if init.fluid_densities.len() != n {
+                return Err(ConfigError::new(
+                    "fluid_densities",
+                    format!(
+                        "has {} entries; must match fluid_positions ({n})",
+                        init.fluid_densities.len()
+                    ),
+                ));
+            }
+            init.fluid_densities.clone()
+        } else if init.fluid_pressure.is_empty() {
+            vec![params.rho0; n]
+        } else {
+            if init.fluid_pressure.len() != n {
+                return Err(ConfigError::new(
+                    "fluid_pressure",
+                    format!(
+                        "has {} entries; must match fluid_positions ({n})",
+                        init.fluid_pressure.len()
+                    ),
+                ));
+            }
+            if let Some((i, p)) = init
+                .fluid_pressure
+                .iter()
+                .enumerate()
+                .find(|(_, p)| !p.is_finite())
+            {
+                return Err(ConfigError::new(
+                    "fluid_pressure",
+                    format!("entry {i} is {p}; all values must be finite"),
+                ));
+            }
+            init.fluid_pressure
+                .iter()
+                .map(|&p| eos.density(p))
+                .collect()
+        };
+        let (lo_band, hi_band) = params.density_band;
+        for (i, &r) in rho.iter().enumerate() {
+            let ratio = r / params.rho0;
+            if !(ratio >= lo_band && ratio <= hi_band) {
+                let what = if init.fluid_densities.is_empty() {
+                    "fluid_pressure"
+                } else {
+                    "fluid_densities"
+                };
+                return Err(ConfigError::new(
+                    what,
+                    format!(
+                        "particle {i} starts at rho/rho0 = {ratio:.4}, outside density_band \
+                         [{lo_band}, {hi_band}]; lower the pressure or raise c0"
+                    ),
+                ));
+            }
+        }
+        let mass: Vec<Real> = if init.fluid_masses.is_empty() {
+            rho.iter().map(|&r| r * params.dx * params.dx).collect()
+        } else {
+            if init.fluid_masses.len() != n
+                || init
+                    .fluid_masses
+                    .iter()
+                    .any(|m| !(m.is_finite() && *m > 0.0))
+            {
+                return Err(ConfigError::new(
+                    "fluid_masses",
+                    format!("need {n} finite positive masses"),
+                ));
+            }
+            init.fluid_masses.clone()
+        };
+        let h = params.h();
+        let domain = match params.domain {
+            Some(d) => {
+                if !(d.iter().all(|x| x.is_finite()) && d[0] < d[2] && d[1] < d[3]) {
+                    return Err(ConfigError::new(
+                        "domain",
+                        format!("got {d:?}; need finite [xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax"),
+                    ));
+                }
+                d
+            }
+            None => {
+                let (lo, hi) = bounding_box(
+                    init.fluid_positions
+                        .iter()
+                        .chain(&init.wall_positions)
+                        .copied(),
+                );
+                let ext = hi - lo;
+                if init.wall_positions.is_empty() {
+                    let m = ext.x.max(ext.y).max(10.0 * h);
+                    [lo.x - m, lo.y - m, hi.x + m, hi.y + m]
+                } else {
+                    [
+                        lo.x - 2.0 * h,
+                        lo.y - 2.0 * h,
+                        hi.x + 2.0 * h,
+                        hi.y + ext.y.max(1.0),
+                    ]
+                }
+            }
+        };
+        if let Some((i, p)) =
+            init.fluid_positions.iter().enumerate().find(|(_, p)| {
+                p.x < domain[0] || p.x > domain[2] || p.y < domain[1] || p.y > domain[3]
+            })
+        {
+            return Err(ConfigError::new(
+                "fluid_positions",
+                format!(
+                    "particle {i} at ({}, {}) lies outside domain {domain:?}",
+                    p.x, p.y
+                ),
+            ));
+        }
+        let cells_needed = ((domain[2] - domain[0]) / (2.0 * h)).ceil()
+            * ((domain[3] - domain[1]) / (2.0 * h)).ceil();
+        if cells_needed > MAX_CELLS as Real {
+            return Err(ConfigError::new(
+                "domain",
+                format!(
+                    "needs {cells_needed:.0} cells of side 2h = {:.3e} m, more than {MAX_CELLS}; use a smaller domain or a larger dx",
+                    2.0 * h
+                ),
+            ));
+        }
+        check_overlaps(
+            &init.fluid_positions,
+            &init.wall_positions,
+            params.dx,
+            domain,
+        )?;
+
+        let threads = params.threads.unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        });
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| {
+                ConfigError::new("threads", format!("could not start {threads} threads: {e}"))
+            })?;
+
+        let model = Model {
+            kernel: WendlandC2::new(h),
+            eos,
+            dx: params.dx,
+            gravity: params.gravity,
+            delta: params.delta,
+            alpha: params.alpha,
+            wall_slip: params.wall_slip,
+            clamp_wall_pressure: params.clamp_wall_pressure,
+            damping: params.damping.clone(),
+        };
+        let ws = Workspace::new(n, &init.wall_positions, domain, h);
+        let mut sim = Self {
+            params,
+            model,
+            domain,
+            pos: init.fluid_positions,
+            vel,
+            rho,
+            mass,
+            wall_pos: init.wall_positions,
+            acc: vec![Vec2::ZERO; n],
+            drho: vec![0.0; n],
+            half_pos: vec![Vec2::ZERO; n],
+            half_vel: vec![Vec2::ZERO; n],
+            half_rho: vec![0.0; n],
+            ws,
+            time: 0.0,
+            n_steps: 0,
+            dt: 0.0,
+            diverged: None,
+            pool,
+            stage_times: StageTimes::default(),
+        };
+        sim.pool.install(|| {
+            // Evaluate the right-hand side at the initial state: fixes the first Δt and makes
+            // wall pressure and derivatives consistent with the state from the start.
+            let (model, ws) = (&sim.model, &mut sim.ws);
+            let s = StateRef {
+                pos: &sim.pos,
+                vel: &sim.vel,
+                rho: &sim.rho,
+                mass: &sim.mass,
+            };
+            forces::evaluate(
+                model,
+                s,
+                ws,
+                &mut sim.drho,
+                &mut sim.acc,
+                &mut StageTimes::default(),
+            );
+        });
+        sim.dt = sim.compute_dt();
+        Ok(sim)
+    }
+
+    fn compute_dt(&self) -> Real {
+        let p = &self.params;
+        let (vmax, amax) = self
+            .pool
+            .install(|| (timestep::max_norm(&self.vel), timestep::max_norm(&self.acc)));
+        timestep::cfl_timestep(self.model.kernel.h(), p.c0, p.cfl, p.cfl_force, vmax, amax)
+    }
+
+    /// Advances one step. On divergence the state is left as it was when detected.
+    pub fn step(&mut self) -> Result<(), Diverged> {
+        if let Some(d) = &self.diverged {
+            return Err(d.clone());
+        }
+        let dt = self.dt;
+        if !(dt.is_finite() && dt > 0.0) {
+            return self.fail(usize::MAX, DivergenceKind::NonFinite { field: "time step" });
+        }
+        let pool = &self.pool;
+        let times = &mut self.stage_times;
+        let model = &self.model;
+        let ws = &mut self.ws;
+        pool.install(|| {
+            let t0 = Instant::now();
+            predictor_corrector::advance(
+                0.5 * dt,
+                &self.pos,
+                &self.vel,
+                &self.rho,
+                &self.vel,
+                &self.acc,
+                &self.drho,
+                &mut self.half_pos,
+                &mut self.half_vel,
+                &mut self.half_rho,
+            );
+            times.integration += t0.elapsed().as_secs_f64();
+            let half = StateRef {
+                pos: &self.half_pos,
+                vel: &self.half_vel,
+                rho: &self.half_rho,
+                mass: &self.mass,
+            };
+            forces::evaluate(model, half, ws, &mut self.drho, &mut self.acc, times);
+            let t0 = Instant::now();
+            predictor_corrector::advance_in_place(
+                dt,
+                &mut self.pos,
+                &mut self.vel,
+                &mut self.rho,
+                &self.half_vel,
+                &self.acc,
+                &self.drho,
+            );
+            times.integration += t0.elapsed().as_secs_f64();
+        });
+        self.time += dt;
+        self.n_steps += 1;
+        if let Some((i, kind)) = self.check_state() {
+            return self.fail(i, kind);
+        }
+        let pool = &self.pool;
+        let times = &mut self.stage_times;
+        let model = &self.model;
+        let ws = &mut self.ws;
+        pool.install(|| {
+            let s = StateRef {
+                pos: &self.pos,
+                vel: &self.vel,
+                rho: &self.rho,
+                mass: &self.mass,
+            };
+            forces::evaluate(model, s, ws, &mut self.drho, &mut self.acc, times);
+        });
+        let t0 = Instant::now();
+        self.dt = self.compute_dt();
+        if let Some(i) = self.acc.iter().position(|a| !a.is_finite()) {
+            return self.fail(
+                i,
+                DivergenceKind::NonFinite {
+                    field: "acceleration",
+                },
+            );
+        }
+        self.stage_times.integration += t0.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    fn fail(&mut self, particle: usize, kind: DivergenceKind) -> Result<(), Diverged> {
+        let d = Diverged {
+            step: self.n_steps,
+            time: self.time,
+            particle,
+            kind,
+        };
+        self.diverged = Some(d.clone());
+        Err(d)
+    }
+
+    /// First fluid particle (in index order) that violates a divergence criterion.
+    fn check_state(&self) -> Option<(usize, DivergenceKind)> {
+        let (lo, hi) = self.params.density_band;
+        let d = self.domain;
+        for i in 0..self.pos.len() {
+            let (p, v, r) = (self.pos[i], self.vel[i], self.rho[i]);
+            if !p.is_finite() {
+                return Some((i, DivergenceKind::NonFinite { field: "position" }));
+            }
+            if !v.is_finite() {
+                return Some((i, DivergenceKind::NonFinite { field: "velocity" }));
+            }
+            if !r.is_finite() {
+                return Some((i, DivergenceKind::NonFinite { field: "density" }));
+            }
+            let ratio = r / self.params.rho0;
+            if !(ratio >= lo && ratio <= hi) {
+                return Some((
+                    i,
+                    DivergenceKind::DensityRatio {
+                        ratio,
+                        band: (lo, hi),
+                    },
+                ));
+            }
+            if p.x < d[0] || p.x > d[2] || p.y < d[1] || p.y > d[3] {
+                return Some((
+                    i,
+                    DivergenceKind::LeftDomain {
+                        x: p.x,
+                        y: p.y,
+                        domain: d,
+                    },
+                ));
+            }
+        }
+        None
+    }
+
+    /// Advances `n` steps.
+    pub fn step_n(&mut self, n: u64) -> Result<(), Diverged> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Steps while `time < t_end` (the last step may pass `t_end` by less than one `Δt`: the
+    /// step sequence never depends on where a run is paused or written out). Returns early,
+    /// with `Ok(false)`, once `budget` of wall time has passed; `Ok(true)` when `t_end` is
+    /// reached.
+    pub fn run_until(&mut self, t_end: Real, budget: Option<Duration>) -> Result<bool, Diverged> {
+        let start = Instant::now();
+        while self.time < t_end {
+            self.step()?;
+            if let Some(b) = budget {
+                if start.elapsed() >= b && self.time < t_end {
+                    return Ok(false);
+                }
+            }
+        }
+        Ok(true)
+    }
+
+    /// SPH interpolation at `points`: `(u, p)` Shepard-normalised over fluid neighbours,
+    /// `u(x) = Σ_j u_j W V_j / Σ_j W V_j` (same for `p`); NaN where no fluid particle lies
+    /// within `2h`.
+    pub fn probe(&self, points: &[Vec2]) -> Vec<(Vec2, Real)> {
+        let k = self.model.kernel;
+        let mut cells = CellList::new(
+            Vec2::new(self.domain[0], self.domain[1]),
+            Vec2::new(self.domain[2], self.domain[3]),
+            k.support(),
+        );
+        self.pool.install(|| cells.build(&self.pos));
+        points
+            .iter()
+            .map(|&x| {
+                let mut wsum = 0.0;
+                let mut u = Vec2::ZERO;
+                let mut p = 0.0;
+                cells.for_each_neighbor(&self.pos, x, k.support(), |j, _, r| {
+                    let j = j as usize;
+                    let wv = k.value(r) * self.mass[j] / self.rho[j];
+                    wsum += wv;
+                    u += self.vel[j] * wv;
+                    p += self.model.eos.pressure(self.rho[j]) * wv;
+                });
+                if wsum > 0.0 {
+                    (u / wsum, p / wsum)
+                } else {
+                    (Vec2::splat(Real::NAN), Real::NAN)
+                }
+            })
+            .collect()
+    }
+
+    /// (kinetic, potential, compressible) energies [J per metre depth].
+    pub fn energies(&self) -> (Real, Real, Real) {
+        energy::energies(
+            &self.pos,
+            &self.vel,
+            &self.rho,
+            &self.mass,
+            self.params.gravity,
+            self.params.rho0,
+            self.params.c0,
+        )
+    }
+
+    /// Sets the clock after a restart: the state came in through [`Simulation::new`], whose
+    /// evaluation at that state is what the interrupted run held, so stepping on is bitwise
+    /// identical to never having stopped.
+    pub fn set_clock(&mut self, time: Real, n_steps: u64) {
+        self.time = time;
+        self.n_steps = n_steps;
+    }
+
+    /// Parameters in use.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+    /// The domain in use `[xmin, ymin, xmax, ymax]`.
+    pub fn domain(&self) -> [Real; 4] {
+        self.domain
+    }
+    /// Simulated time [s].
+    pub fn time(&self) -> Real {
+        self.time
+    }
+    /// Completed steps.
+    pub fn n_steps(&self) -> u64 {
+        self.n_steps
+    }
+    /// Time step the next step will take [s].
+    pub fn dt(&self) -> Real {
+        self.dt
+    }
+    /// Smoothing length [m].
+    pub fn h(&self) -> Real {
+        self.model.kernel.h()
+    }
+    /// Fluid positions.
+    pub fn positions(&self) -> &[Vec2] {
+        &self.pos
+    }
+    /// Fluid velocities.
+    pub fn velocities(&self) -> &[Vec2] {
+        &self.vel
+    }
+    /// Fluid densities.
+    pub fn densities(&self) -> &[Real] {
+        &self.rho
+    }
+    /// Fluid masses.
+    pub fn masses(&self) -> &[Real] {
+        &self.mass
+    }
+    /// Fluid pressures from the EOS.
+    pub fn pressures(&self) -> Vec<Real> {
+        self.rho
+            .iter()
+            .map(|&r| self.model.eos.pressure(r))
+            .collect()
+    }
+    /// Fluid accelerations at the current state.
+    pub fn accelerations(&self) -> &[Vec2] {
+        &self.acc
+    }
+    /// Fluid density rates at the current state.
+    pub fn density_rates(&self) -> &[Real] {
+        &self.drho
+    }
+    /// Wall positions.
+    pub fn wall_positions(&self) -> &[Vec2] {
+        &self.wall_pos
+    }
+    /// Wall pressure at the current state (Adami).
+    pub fn wall_pressure(&self) -> &[Real] {
+        &self.ws.wall_pressure
+    }
+    /// Whether each fluid particle used the inverse `L_i` (false: identity fallback).
+    pub fn renormalised(&self) -> &[bool] {
+        &self.ws.l_inverted
+    }
+    /// The divergence that stopped the run, if any.
+    pub fn divergence(&self) -> Option<&Diverged> {
+        self.diverged.as_ref()
+    }
+    /// Accumulated stage timings.
+    pub fn stage_times(&self) -> StageTimes {
+        self.stage_times
+    }
+    /// Number of worker threads.
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+    /// Approximate heap bytes held by the simulation.
+    pub fn heap_bytes(&self) -> usize {
+        let n = self.pos.len();
+        let m = self.wall_pos.len();
+        let v2 = std::mem::size_of::<Vec2>();
+        let r = std::mem::size_of::<Real>();
+        n * (6 * v2 + 6 * r + v2 + r + 1 + 8)
+            + m * (v2 * 3 + 2 * r + 8)
+            + self.ws.fluid_neighbors.heap_bytes()
+            + self.ws.wall_neighbors.heap_bytes()
+    }
+}
+
+/// Rejects fluid particles closer than `dx/2` to a wall particle, or coinciding with another
+/// fluid particle (closer than `1e-6 dx`).
+fn check_overlaps(
+    fluid: &[Vec2],
+    walls: &[Vec2],
+    dx: Real,
+    domain: [Real; 4],
+) -> Result<(), ConfigError> {
+    let radius = 0.5 * dx;
+    let mut cells = CellList::new(
+        Vec2::new(domain[0], domain[1]),
+        Vec2::new(domain[2], domain[3]),
+        radius.max((domain[2] - domain[0]).max(domain[3] - domain[1]) / 1024.0),
+    );
+    if !walls.is_empty() {
+        cells.build(walls);
+        for (i, &p) in fluid.iter().enumerate() {
+            let mut hit = None;
+            cells.for_each_neighbor(walls, p, radius, |j, _, r| {
+                if hit.is_none() {
+                    hit = Some((j, r));
+                }
+            });
+            if let Some((j, r)) = hit {
+                return Err(ConfigError::new(
+                    "fluid_positions",
+                    format!(
+                        "fluid particle {i} at ({:.6}, {:.6}) overlaps wall particle {j} (distance {r:.3e} m < dx/2 = {radius:.3e} m); move the fluid off the wall layers",
+                        p.x, p.y
+                    ),
+                ));
+            }
+        }
+    }
+    cells.build(fluid);
+    let tiny = 1e-6 * dx;
+    for (i, &p) in fluid.iter().enumerate() {
+        let mut hit = None;
+        cells.for_each_neighbor(fluid, p, tiny, |j, _, _| {
+            if j as usize != i && hit.is_none() {
+                hit = Some(j);
+            }
+        });
+        if let Some(j) = hit {
+            return Err(ConfigError::new(
+                "fluid_positions",
+                format!(
+                    "fluid particles {i} and {j} coincide at ({:.6}, {:.6})",
+                    p.x, p.y
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
