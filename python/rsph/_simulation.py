@@ -76,7 +76,7 @@ def _array(
         )
     if ndim == 2 and arr.ndim == 2 and arr.shape[0] == 0 and arr.size == 0:
         arr = arr.reshape(0, cols or 0)
-    want = f"({'N' if rows is None else rows}, {cols})" if ndim == 2 else f"({rows or 'N'},)"
+    want = f"({'N' if rows is None else rows}, {cols})" if ndim == 2 else f"({'N' if rows is None else rows},)"
     if arr.ndim != ndim or (cols is not None and arr.shape[1] != cols):
         raise ConfigError(f"{name}: shape {arr.shape} is not allowed; expected {want}")
     if rows is not None and arr.shape[0] != rows:
@@ -154,6 +154,8 @@ class Simulation:
     ) -> None:
         pos = _array("fluid_positions", fluid_positions, 2, cols=2)
         n = pos.shape[0]
+        if n == 0:
+            raise ConfigError("fluid_positions: got 0 particles; need at least one fluid particle")
         walls = _array("wall_positions", wall_positions, 2, cols=2)
         vel = None if fluid_velocities is None else _array("fluid_velocities", fluid_velocities, 2, 2, n)
         prs = None if fluid_pressure is None else _array("fluid_pressure", fluid_pressure, 1, rows=n)
