@@ -76,7 +76,11 @@ def _array(
         )
     if ndim == 2 and arr.ndim == 2 and arr.shape[0] == 0 and arr.size == 0:
         arr = arr.reshape(0, cols or 0)
-    want = f"({'N' if rows is None else rows}, {cols})" if ndim == 2 else f"({'N' if rows is None else rows},)"
+    want = (
+        f"({'N' if rows is None else rows}, {cols})"
+        if ndim == 2
+        else f"({'N' if rows is None else rows},)"
+    )
     if arr.ndim != ndim or (cols is not None and arr.shape[1] != cols):
         raise ConfigError(f"{name}: shape {arr.shape} is not allowed; expected {want}")
     if rows is not None and arr.shape[0] != rows:
@@ -157,16 +161,30 @@ class Simulation:
         if n == 0:
             raise ConfigError("fluid_positions: got 0 particles; need at least one fluid particle")
         walls = _array("wall_positions", wall_positions, 2, cols=2)
-        vel = None if fluid_velocities is None else _array("fluid_velocities", fluid_velocities, 2, 2, n)
-        prs = None if fluid_pressure is None else _array("fluid_pressure", fluid_pressure, 1, rows=n)
+        vel = (
+            None
+            if fluid_velocities is None
+            else _array("fluid_velocities", fluid_velocities, 2, 2, n)
+        )
+        prs = (
+            None if fluid_pressure is None else _array("fluid_pressure", fluid_pressure, 1, rows=n)
+        )
         mass = None if fluid_masses is None else _array("fluid_masses", fluid_masses, 1, rows=n)
         dens = (
-            None if fluid_densities is None else _array("fluid_densities", fluid_densities, 1, rows=n)
+            None
+            if fluid_densities is None
+            else _array("fluid_densities", fluid_densities, 1, rows=n)
         )
         scalars = {
             k: _scalar(k, v)
             for k, v in dict(
-                dx=dx, c0=c0, rho0=rho0, h_factor=h_factor, delta=delta, alpha=alpha, cfl=cfl,
+                dx=dx,
+                c0=c0,
+                rho0=rho0,
+                h_factor=h_factor,
+                delta=delta,
+                alpha=alpha,
+                cfl=cfl,
                 cfl_force=cfl_force,
             ).items()
         }
@@ -174,7 +192,9 @@ class Simulation:
         band = _pair("density_band", density_band, 2)
         dom = None if domain is None else _pair("domain", domain, 4)
         if wall_slip not in ("free", "no-slip"):
-            raise ConfigError(f"wall_slip: got {wall_slip!r}; allowed values are 'free' and 'no-slip'")
+            raise ConfigError(
+                f"wall_slip: got {wall_slip!r}; allowed values are 'free' and 'no-slip'"
+            )
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)):
             raise ConfigError(f"threads: got {threads!r}; must be a positive int or None")
         if threads is not None and threads < 1:
@@ -187,15 +207,29 @@ class Simulation:
                 raise ConfigError(f"damping[{k}]: got {z!r}; must be an rsph.DampingZone")
         self._damping = tuple(zones)
         self._params = dict(
-            scalars, gravity=g, density_band=band, domain=dom, wall_slip=wall_slip,
-            clamp_wall_pressure=clamp_wall_pressure, threads=threads,
+            scalars,
+            gravity=g,
+            density_band=band,
+            domain=dom,
+            wall_slip=wall_slip,
+            clamp_wall_pressure=clamp_wall_pressure,
+            threads=threads,
         )
         self._core = _core.Simulation(
-            pos, walls, fluid_velocities=vel, fluid_pressure=prs, gravity=g, wall_slip=wall_slip,
+            pos,
+            walls,
+            fluid_velocities=vel,
+            fluid_pressure=prs,
+            gravity=g,
+            wall_slip=wall_slip,
             clamp_wall_pressure=clamp_wall_pressure,
             damping=[z.as_tuple(k) for k, z in enumerate(zones)],
-            density_band=band, domain=dom, threads=threads, fluid_masses=mass,
-            fluid_densities=dens, **scalars,
+            density_band=band,
+            domain=dom,
+            threads=threads,
+            fluid_masses=mass,
+            fluid_densities=dens,
+            **scalars,
         )
 
     # -- stepping -----------------------------------------------------------------------------
@@ -301,9 +335,7 @@ class Simulation:
         """The parameters this simulation was built with."""
         return dict(self._params, h=self.h, domain=self.domain, threads=self.threads)
 
-    def probe(
-        self, points: ArrayLike
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def probe(self, points: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """SPH velocity (K, 2) and pressure (K,) at ``points`` (K, 2), Shepard-normalised
         over fluid neighbours within 2h; NaN where there is none."""
         return self._core.probe(_array("points", points, 2, cols=2))

@@ -101,7 +101,10 @@ BAD_INPUTS = [
     ({"threads": 1.5}, "threads: got 1.5; must be a positive int or None"),
     ({"density_band": (1.1, 1.2)}, "density_band: got (1.1, 1.2); need 0 < lo < 1 < hi"),
     ({"domain": (0.0, 0.0, -1.0, 1.0)}, "domain: got [0.0, 0.0, -1.0, 1.0]"),
-    ({"domain": (0.3, 0.0, 1.0, 1.0)}, "fluid_positions: particle 0 at (0.01, 0.01) lies outside domain"),
+    (
+        {"domain": (0.3, 0.0, 1.0, 1.0)},
+        "fluid_positions: particle 0 at (0.01, 0.01) lies outside domain",
+    ),
     ({"damping": [rsph.DampingZone("left", 0.0, thickness=0.0)]}, "damping[0]: thickness is 0"),
     ({"damping": [rsph.DampingZone("middle", 0.0)]}, "damping[0].wall: got 'middle'"),
     ({"damping": ["left"]}, "damping[0]: got 'left'; must be an rsph.DampingZone"),

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from conftest import G, RHO0, hydrostatic, lattice_drop, lattice_tank
+from conftest import RHO0, G, hydrostatic, lattice_drop, lattice_tank
 
 import rsph
 
