@@ -1,0 +1,347 @@
+"""Impact metrics of a drop-impact run: cavity depth and width, jet and splash heights (SPEC §5).
+
+Every metric is measured on one snapshot of the fluid particles by :func:`measure`; the time
+series of a whole run folder comes from :func:`impact_metrics`. All lengths are in metres, and
+each has a dimensionless twin ``*_plus`` = value / ``d`` (the drop diameter).
+
+Conventions shared by every metric (``dx`` is the lattice spacing of the run):
+
+* **Main body.** Particles are linked when their centres are closer than ``1.5 dx``
+  (:data:`LINK_DISTANCE`, in dx), and a cluster is a connected component of that graph,
+  computed in Rust by :func:`rsph.cluster_labels`. The main body is the cluster with the most
+  particles (ties: the one holding the lowest particle index). Every other cluster is a
+  detached fragment — before impact that includes the falling drops themselves.
+* **Tops and gaps.** A particle stands for a ``dx × dx`` cell, so the top of liquid is the
+  particle centre ``+ dx/2`` and the gap between two particles is their centre distance
+  ``− dx``. On the initial lattice (centres at ``(i + ½) dx``, surface at ``H``) every metric
+  is therefore exactly 0.
+* **Strips** are closed: ``|x − axis_x| ≤ w`` (with a relative round-off allowance of 1e-9).
+
+Only the clustering leaves Polars; everything else is Polars expressions over the frame.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import polars as pl
+
+from ._core import cluster_labels
+
+__all__ = [
+    "AXIS_STRIP_CAVITY",
+    "AXIS_STRIP_JET",
+    "CAVITY_GAP",
+    "CROWN_END_FRACTION",
+    "LINK_DISTANCE",
+    "SURFACE_ROW_HALF_WIDTH",
+    "crown_phase",
+    "impact_metrics",
+    "measure",
+]
+
+#: Particles closer than this many dx belong to the same cluster.
+LINK_DISTANCE = 1.5
+#: Half-width (in dx) of the axis strip that :math:`H_c` scans.
+AXIS_STRIP_CAVITY = 2.0
+#: A vertical gap wider than this (in dx, i.e. a centre distance above 3.5 dx) ends the scan.
+CAVITY_GAP = 2.5
+#: Half-width (in dx) of the axis strip of the jet, :math:`H_s`; :math:`H_d` looks beyond it.
+AXIS_STRIP_JET = 3.0
+#: Half-height (in dx) of the surface row at the initial level in which :math:`D_c` is read.
+SURFACE_ROW_HALF_WIDTH = 0.75
+#: The crown phase ends when the off-axis height falls below this fraction of its peak.
+CROWN_END_FRACTION = 0.5
+#: ... provided that peak reached at least this many dx (a crown, not surface noise).
+CROWN_MIN_PEAK = 3.0
+
+_TOL = 1e-9
+
+#: Metric names, in metres; each also comes as ``name + "_plus"``.
+LENGTHS = ("H_c", "D_c", "H_s", "H_s_all", "H_d")
+
+
+def _zone_fields(zone: Any) -> tuple[str, float, float]:
+    if isinstance(zone, Mapping):
+        return str(zone["wall"]), float(zone["face"]), float(zone["thickness"])
+    return str(zone.wall), float(zone.face), float(zone.thickness)
+
+
+def _outside_damping(damping: Iterable[Any] | None) -> pl.Expr:
+    """True for particles at least ``thickness`` away from every damping zone's wall face."""
+    keep = pl.lit(True)
+    for zone in damping or ():
+        wall, face, thickness = _zone_fields(zone)
+        distance = {
+            "left": pl.col("x") - face,
+            "right": face - pl.col("x"),
+            "bottom": pl.col("y") - face,
+            "top": face - pl.col("y"),
+        }.get(wall)
+        if distance is None:
+            raise ValueError(f"damping zone wall {wall!r}: expected left, right, bottom or top")
+        keep = keep & (distance >= thickness)
+    return keep
+
+
+def _first(df: pl.DataFrame, column: str) -> float | None:
+    value = df.get_column(column)[0] if df.height else None
+    return None if value is None else float(value)
+
+
+def measure(
+    frame: pl.DataFrame,
+    *,
+    surface_level: float,
+    axis_x: float,
+    dx: float,
+    d: float,
+    damping: Iterable[Any] | None = None,
+) -> dict[str, float | int | None]:
+    """Impact metrics of one snapshot of fluid particles.
+
+    Args:
+        frame: one snapshot, columns ``x``, ``y`` [m]; optional ``m`` and ``rho`` give
+            particle volumes ``m / rho`` (otherwise each particle counts ``dx²``). Fluid
+            particles only.
+        surface_level: the undisturbed pool surface ``H`` [m].
+        axis_x: the impact axis ``x`` [m] (the vertical line through the drops' centres; for
+            a horizontal pair, the mid-line between them).
+        dx: lattice spacing [m]; every band width below is a multiple of it.
+        d: drop diameter [m], the length scale of the ``*_plus`` values.
+        damping: damping zones (dicts with ``wall``, ``face``, ``thickness`` as in a run's
+            ``meta.json``, or :class:`rsph.DampingZone`); particles inside one are ignored by
+            ``H_d``.
+
+    Returns:
+        A dict with, in metres and as ``*_plus`` (divided by ``d``):
+
+        ``H_c`` — cavity depth. Take the main-body particles with ``|x − axis_x| ≤ 2 dx``,
+        sort them by ``y`` and scan upward from the lowest: the column ends at the first
+        vertical gap wider than ``2.5 dx`` (centre distance above ``3.5 dx``). Then
+        ``H_c = max(0, H − (y_top + dx/2))``. It is 0 before impact (flat pool), while the drop
+        merges with the pool on the axis and under a jet (the column then reaches to or above
+        ``H``). If a bubble closes over the axis, the scan stops at its floor, so ``H_c`` is the
+        depth of the bubble's floor. With no main-body particle on the axis, ``H_c = H`` (the
+        cavity reaches the floor ``y = 0``).
+
+        ``D_c`` — cavity diameter. In the main body's surface row at the initial level (centres
+        with ``|y − (H − dx/2)| ≤ 0.75 dx``), take the nearest particle at ``x ≤ axis_x`` and
+        the nearest at ``x > axis_x``: ``D_c = max(0, x_right − x_left − dx)``, the width of
+        the air gap containing the axis. ``D_c = 0`` whenever ``H_c ≤ dx`` (no cavity: before
+        impact, once the cavity floor has risen back to within dx of ``H``) and when the cavity
+        has closed over the axis at level ``H``; ``None`` if the row has no liquid on one side
+        of the axis. As the crater turns into a broad trough this width keeps growing until
+        the floor rises past ``H``; :func:`impact_metrics` also gives the crater-phase value.
+
+        ``H_s`` — rising jet. The highest main-body particle with ``|x − axis_x| ≤ 3 dx``:
+        ``H_s = max(0, y_top + dx/2 − H)``; 0 before impact and in the crater phase. When the
+        jet tip pinches off, the tip is a fragment and ``H_s`` drops to the attached part.
+
+        ``H_s_all`` — the same over all fluid particles (fragments too) in that strip. Before
+        impact it is the top of the falling drop on the axis; after a pinch-off it still
+        follows the detached tip.
+
+        ``H_d`` — splash height. The highest main-body particle beyond the jet strip
+        (``|x − axis_x| > 3 dx``) and outside every damping zone (distance to the zone's wall
+        face at least its thickness): ``H_d = max(0, y_top + dx/2 − H)``. This is the single
+        frame's value; :func:`impact_metrics` restricts it to the crown phase.
+
+        ``n_fragments`` — clusters other than the main body; ``largest_fragment_volume`` and
+        ``fragment_volume`` — the largest and the total fragment volume [m² per metre depth]
+        (0 if none); ``n_main`` — particles in the main body.
+    """
+    for name, value in {"surface_level": surface_level, "axis_x": axis_x, "dx": dx, "d": d}.items():
+        if not math.isfinite(value):
+            raise ValueError(f"{name}: got {value}; must be finite")
+    if dx <= 0 or d <= 0:
+        raise ValueError(f"dx and d must be > 0; got dx={dx}, d={d}")
+    missing = {"x", "y"} - set(frame.columns)
+    if missing:
+        raise ValueError(f"frame: missing columns {sorted(missing)}; needs x and y")
+    H = float(surface_level)
+
+    positions = np.ascontiguousarray(frame.select("x", "y").to_numpy(), dtype=np.float64)
+    labels = cluster_labels(positions.reshape(-1, 2), LINK_DISTANCE * dx)
+    volume = (
+        pl.col("m") / pl.col("rho")
+        if {"m", "rho"} <= set(frame.columns)
+        else pl.lit(dx * dx, dtype=pl.Float64)
+    )
+    df = frame.select(
+        pl.col("x").cast(pl.Float64),
+        pl.col("y").cast(pl.Float64),
+        volume.alias("volume"),
+        pl.Series("label", labels, dtype=pl.UInt32),
+    )
+    clusters = (
+        df.group_by("label")
+        .agg(pl.len().alias("count"), pl.col("volume").sum())
+        .sort(["count", "label"], descending=[True, False])
+    )
+    main_label = clusters.get_column("label")[0] if clusters.height else None
+    main = df.filter(pl.col("label") == main_label) if main_label is not None else df.clear()
+    fragments = clusters.slice(1)
+
+    offset = (pl.col("x") - axis_x).abs()
+    cavity_strip = offset <= AXIS_STRIP_CAVITY * dx * (1 + _TOL)
+    jet_strip = offset <= AXIS_STRIP_JET * dx * (1 + _TOL)
+
+    column = (
+        main.filter(cavity_strip)
+        .sort("y")
+        .with_columns(
+            ((pl.col("y").diff() - dx) > CAVITY_GAP * dx).fill_null(False).cum_sum().alias("gaps")
+        )
+        .filter(pl.col("gaps") == 0)
+        .select((pl.col("y").max() + dx / 2).alias("top"))
+    )
+    column_top = _first(column, "top")
+    H_c = H if column_top is None else max(0.0, H - column_top)
+
+    D_c: float | None = 0.0
+    if H_c > dx * (1 + _TOL):
+        row = main.filter(
+            (pl.col("y") - (H - dx / 2)).abs() <= SURFACE_ROW_HALF_WIDTH * dx * (1 + _TOL)
+        ).select(
+            pl.col("x").filter(pl.col("x") <= axis_x).max().alias("left"),
+            pl.col("x").filter(pl.col("x") > axis_x).min().alias("right"),
+        )
+        left, right = _first(row, "left"), _first(row, "right")
+        D_c = None if left is None or right is None else max(0.0, right - left - dx)
+
+    def height_above(frame_part: pl.DataFrame) -> float:
+        top = _first(frame_part.select((pl.col("y").max() + dx / 2).alias("top")), "top")
+        return 0.0 if top is None else max(0.0, top - H)
+
+    H_s = height_above(main.filter(jet_strip))
+    H_s_all = height_above(df.filter(jet_strip))
+    H_d = height_above(main.filter(~jet_strip & _outside_damping(damping)))
+
+    out: dict[str, float | int | None] = {
+        "H_c": H_c,
+        "D_c": D_c,
+        "H_s": H_s,
+        "H_s_all": H_s_all,
+        "H_d": H_d,
+    }
+    for name in LENGTHS:
+        value = out[name]
+        out[f"{name}_plus"] = None if value is None else float(value) / d
+    out["n_fragments"] = fragments.height
+    out["largest_fragment_volume"] = (
+        float(fragments.get_column("volume").max()) if fragments.height else 0.0  # type: ignore[arg-type]
+    )
+    out["fragment_volume"] = float(fragments.get_column("volume").sum())
+    out["n_main"] = int(clusters.get_column("count")[0]) if clusters.height else 0
+    return out
+
+
+def crown_phase(dx: float) -> pl.Expr:
+    """Boolean expression over a run's metric time series (sorted by ``t``): the crown phase.
+
+    The crown phase starts at impact — the first snapshot whose main body holds more particles
+    than in the first snapshot (a drop has joined the pool) — and ends at the first later
+    snapshot where the single-frame splash height ``H_d`` has fallen below
+    :data:`CROWN_END_FRACTION` (½) of its running maximum since impact, once that maximum has
+    reached :data:`CROWN_MIN_PEAK` (3 dx): the crown has fallen back. Snapshots from that one
+    on are outside the phase, even if off-axis liquid rises again later (jet flanks, waves
+    coming back from the walls).  The frame needs columns ``n_main`` and ``H_d`` (single-frame).
+    """
+    impacted = (pl.col("n_main") > pl.col("n_main").first()).cum_max()
+    h_d_since = pl.when(impacted).then(pl.col("H_d")).otherwise(0.0)
+    peak = h_d_since.cum_max()
+    fallen = (
+        impacted & (peak >= CROWN_MIN_PEAK * dx) & (pl.col("H_d") < CROWN_END_FRACTION * peak)
+    ).cum_max()
+    return impacted & ~fallen
+
+
+def _snapshot_files(run_dir: Path) -> list[Path]:
+    files = sorted(p for p in (run_dir / "snapshots").glob("*.parquet") if p.stem.isdigit())
+    if not files:
+        raise FileNotFoundError(f"{run_dir}/snapshots: no NNNNNN.parquet snapshot files")
+    return files
+
+
+def impact_metrics(
+    run_dir: str | Path,
+    *,
+    surface_level: float | None = None,
+    axis_x: float | None = None,
+    dx: float | None = None,
+    d: float | None = None,
+) -> pl.DataFrame:
+    """One row per snapshot of a run folder: ``t``, every :func:`measure` metric, energies.
+
+    Parameters default to the ``analysis`` block of ``run_dir/meta.json`` (``surface_level``,
+    ``axis_x``, ``dx``, ``d``, ``damping``). Snapshots ``snapshots/NNNNNN.parquet`` are read
+    lazily with ``pl.scan_parquet``, only the columns the metrics need.
+
+    Besides :func:`measure`'s columns the frame has:
+
+    * ``H_d_frame`` (and ``_plus``): the single-frame splash height; ``H_d`` itself is kept
+      only during the crown phase (see :func:`crown_phase`) and is null outside it.
+    * ``crown_phase``: whether the snapshot is in the crown phase.
+    * ``D_c_crater`` (and ``_plus``): ``D_c`` up to the time of maximum ``H_c`` (the crater
+      phase, SPEC §5), null after it.
+    * ``kinetic``, ``potential``, ``compressible`` [J per metre depth] from ``energies.parquet``
+      at the nearest recorded time (null if the run has no energies file).
+    """
+    run_dir = Path(run_dir)
+    meta_path = run_dir / "meta.json"
+    analysis: dict[str, Any] = {}
+    if meta_path.exists():
+        analysis = json.loads(meta_path.read_text()).get("analysis", {})
+    given = {"surface_level": surface_level, "axis_x": axis_x, "dx": dx, "d": d}
+    params: dict[str, float] = {}
+    for key, value in given.items():
+        if value is None:
+            if key not in analysis:
+                raise KeyError(f"{meta_path}: analysis.{key} missing; pass {key}= explicitly")
+            value = analysis[key]
+        params[key] = float(value)
+    damping = analysis.get("damping") or []
+
+    rows = []
+    for path in _snapshot_files(run_dir):
+        lazy = pl.scan_parquet(path)
+        names = lazy.collect_schema().names()
+        columns = [c for c in ("t", "x", "y", "m", "rho") if c in names]
+        frame = lazy.select(columns).collect()
+        t = float(frame.get_column("t")[0]) if frame.height else math.nan
+        rows.append({"t": t, **measure(frame, damping=damping, **params)})
+    series = pl.DataFrame(rows, infer_schema_length=None).sort("t")
+    series = series.with_columns(
+        pl.col("H_d").alias("H_d_frame"), pl.col("H_d_plus").alias("H_d_frame_plus")
+    )
+    in_crown = crown_phase(params["dx"])
+    t_max_cavity = pl.col("t").filter(pl.col("H_c") == pl.col("H_c").max()).first()
+    series = series.with_columns(
+        in_crown.alias("crown_phase"),
+        pl.when(in_crown).then(pl.col("H_d")).alias("H_d"),
+        pl.when(in_crown).then(pl.col("H_d_plus")).alias("H_d_plus"),
+        pl.when(pl.col("t") <= t_max_cavity).then(pl.col("D_c")).alias("D_c_crater"),
+        pl.when(pl.col("t") <= t_max_cavity).then(pl.col("D_c_plus")).alias("D_c_crater_plus"),
+    )
+
+    energies_path = run_dir / "energies.parquet"
+    if energies_path.exists():
+        energies = (
+            pl.scan_parquet(energies_path)
+            .select("t", "kinetic", "potential", "compressible")
+            .sort("t")
+            .collect()
+        )
+        series = series.join_asof(energies, on="t", strategy="nearest")
+    else:
+        series = series.with_columns(
+            pl.lit(None, dtype=pl.Float64).alias(c)
+            for c in ("kinetic", "potential", "compressible")
+        )
+    return series
