@@ -45,6 +45,9 @@ pub struct Model {
     pub clamp_wall_pressure: bool,
     /// Damping zones.
     pub damping: Vec<DampingZone>,
+    /// Verlet skin added to the support for the neighbour lists [m] (0: rebuild every
+    /// evaluation).
+    pub skin: Real,
 }
 
 /// A fluid state to evaluate.
@@ -87,6 +90,16 @@ pub struct Workspace {
     pub grad_rho: Vec<Vec2>,
     /// Whether `L_i` was the inverse (true) or the identity fallback.
     pub l_inverted: Vec<bool>,
+    /// Fluid positions at the last neighbour-list build.
+    pub reference_pos: Vec<Vec2>,
+    /// List radius (support + skin) of the last build; 0 before the first.
+    pub built_radius: Real,
+    /// Grid bounds.
+    pub cells_bounds: (Vec2, Vec2),
+    /// Number of list rebuilds and reuses (diagnostics).
+    pub rebuilds: u64,
+    /// See `rebuilds`.
+    pub reuses: u64,
 }
 
 impl Workspace {
@@ -103,6 +116,11 @@ impl Workspace {
                 Vec2::new(domain[2], domain[3]),
                 2.0 * h,
             ),
+            reference_pos: Vec::new(),
+            built_radius: 0.0,
+            cells_bounds: (Vec2::new(domain[0], domain[1]), Vec2::new(domain[2], domain[3])),
+            rebuilds: 0,
+            reuses: 0,
             fluid_neighbors: NeighborLists::default(),
             wall_neighbors: NeighborLists::default(),
             pressure: vec![0.0; n_fluid],
@@ -115,22 +133,53 @@ impl Workspace {
         }
     }
 
-    /// Copies fluid positions in and rebuilds the cell list and both neighbour lists.
-    pub fn update_neighbors(&mut self, pos: &[Vec2], radius: Real) {
+    /// Copies fluid positions in; rebuilds the cell list and both neighbour lists when a
+    /// particle may have crossed into the support since the last build.
+    ///
+    /// Lists hold every pair closer than `radius + skin` (Verlet lists). They stay valid while
+    /// no fluid particle has moved more than `skin / 2` since the build (two particles closing
+    /// in on each other then still cannot get closer than `radius` unlisted; walls are fixed).
+    /// Each list is sorted by particle index and every pass skips pairs at `r ≥ radius`, so
+    /// the sums run over exactly the pairs within the support in a canonical order: results do
+    /// not depend on when the lists were last built — which keeps restarts bitwise exact.
+    pub fn update_neighbors(&mut self, pos: &[Vec2], radius: Real, skin: Real) {
         let n = self.n_fluid;
         self.all_pos[..n].copy_from_slice(pos);
+        let fresh = self.built_radius != radius + skin || self.reference_pos.len() != n;
+        if !fresh {
+            let max_disp2 = self
+                .reference_pos
+                .par_iter()
+                .zip(pos.par_iter())
+                .map(|(a, b)| (*a - *b).length_squared())
+                .reduce(|| 0.0, Real::max);
+            if 4.0 * max_disp2 < skin * skin {
+                self.reuses += 1;
+                return;
+            }
+        }
+        self.rebuilds += 1;
+        let list_radius = radius + skin;
+        if self.cells.cell_size() < list_radius {
+            let (lo, hi) = self.cells_bounds;
+            self.cells = CellList::new(lo, hi, list_radius);
+        }
         self.cells.build(&self.all_pos);
         self.fluid_neighbors
-            .rebuild(&self.cells, &self.all_pos, n, radius, |_| true);
-        let (fluid_part, wall_part) = self.all_pos.split_at(n);
-        let _ = fluid_part;
+            .rebuild(&self.cells, &self.all_pos, n, list_radius, |_| true);
+        let wall_part = &self.all_pos[n..];
         self.wall_neighbors.rebuild_for_points(
             &self.cells,
             &self.all_pos,
             wall_part,
-            radius,
+            list_radius,
             |j| (j as usize) < n,
         );
+        self.fluid_neighbors.sort_each();
+        self.wall_neighbors.sort_each();
+        self.reference_pos.clear();
+        self.reference_pos.extend_from_slice(pos);
+        self.built_radius = list_radius;
     }
 }
 
@@ -139,6 +188,7 @@ pub fn wall_pass(model: &Model, s: StateRef<'_>, ws: &mut Workspace) {
     let n = ws.n_fluid;
     let k = model.kernel;
     let g = model.gravity; // a_w = 0 for a fixed tank
+    let support_sq = k.support_sq();
     let all_pos = &ws.all_pos;
     let lists = &ws.wall_neighbors;
     let pressure = &ws.pressure;
@@ -152,7 +202,11 @@ pub fn wall_pass(model: &Model, s: StateRef<'_>, ws: &mut Workspace) {
             for &f in lists.of(w) {
                 let f = f as usize;
                 let r_wf = r_w - s.pos[f];
-                let wv = k.value(r_wf.length());
+                let r2 = r_wf.length_squared();
+                if r2 >= support_sq {
+                    continue;
+                }
+                let wv = k.value(r2.sqrt());
                 acc.add(wv, pressure[f], s.rho[f], s.vel[f], r_wf, g);
             }
             let (p, u) = acc.finish(model.clamp_wall_pressure);
@@ -171,6 +225,7 @@ pub fn gradient_pass(model: &Model, s: StateRef<'_>, ws: &mut Workspace) {
     let n = ws.n_fluid;
     let k = model.kernel;
     let v_wall = model.dx * model.dx;
+    let support_sq = k.support_sq();
     let (all_pos, lists, volume, wall_density) = (
         &ws.all_pos,
         &ws.fluid_neighbors,
@@ -189,7 +244,11 @@ pub fn gradient_pass(model: &Model, s: StateRef<'_>, ws: &mut Workspace) {
             for &j in lists.of(i) {
                 let j = j as usize;
                 let r_ij = r_i - all_pos[j];
-                let gw = r_ij * k.derivative_over_r(r_ij.length());
+                let r2 = r_ij.length_squared();
+                if r2 >= support_sq {
+                    continue;
+                }
+                let gw = r_ij * k.derivative_over_r(r2.sqrt());
                 let (v_j, rho_j) = if j < n {
                     (volume[j], s.rho[j])
                 } else {
@@ -222,6 +281,7 @@ pub fn force_pass(
     let delta_coef = model.delta * h * c0;
     let visc_coef = model.alpha * h * c0 * rho0;
     let no_slip = model.wall_slip == WallSlip::NoSlip;
+    let support_sq = k.support_sq();
     let zones = &model.damping[..];
     drho.par_iter_mut()
         .zip(acc.par_iter_mut())
@@ -240,14 +300,18 @@ pub fn force_pass(
                 let j = j as usize;
                 let r_ij = r_i - ws.all_pos[j];
                 let r2 = r_ij.length_squared();
-                let gw = r_ij * k.derivative_over_r(r2.sqrt());
+                if r2 >= support_sq {
+                    continue;
+                }
+                let fac = k.derivative_over_r(r2.sqrt());
+                let gw = r_ij * fac;
                 let r_ji = -r_ij;
                 if j < n {
                     let v_j = ws.volume[j];
                     let u_j = s.vel[j];
                     div += continuity::divergence_pair(u_i - u_j, gw, v_j);
                     let psi = density_diffusion::psi(rho_i, s.rho[j], g_i, ws.grad_rho[j], r_ji);
-                    diff += density_diffusion::diffusion_pair(psi, r_ji, gw, v_j, r2);
+                    diff += density_diffusion::diffusion_pair_factored(psi, fac, v_j);
                     fp += momentum::pressure_pair(p_i, ws.pressure[j], gw, v_j);
                     visc += gw * (viscosity::pi_ij(u_j - u_i, r_ji, r2, h2) * v_j);
                 } else {
@@ -298,7 +362,7 @@ pub fn evaluate(
     times: &mut StageTimes,
 ) {
     let t0 = Instant::now();
-    ws.update_neighbors(s.pos, model.kernel.support());
+    ws.update_neighbors(s.pos, model.kernel.support(), model.skin);
     let eos = model.eos;
     ws.pressure
         .par_iter_mut()

@@ -64,6 +64,9 @@ pub struct Params {
     pub domain: Option<[Real; 4]>,
     /// Worker threads (`None`: all cores).
     pub threads: Option<usize>,
+    /// Verlet skin of the neighbour lists as a fraction of the support `2h` (0: rebuild the
+    /// lists at every evaluation). Results do not depend on it, only speed does.
+    pub neighbor_skin: Real,
 }
 
 impl Default for Params {
@@ -84,6 +87,7 @@ impl Default for Params {
             density_band: (0.75, 1.25),
             domain: None,
             threads: None,
+            neighbor_skin: 0.1,
         }
     }
 }
@@ -229,6 +233,7 @@ impl Params {
                 ));
             }
         }
+        check_range("neighbor_skin", self.neighbor_skin, 0.0, 1.0)?;
         if let Some(t) = self.threads {
             if t == 0 || t > 1024 {
                 return Err(ConfigError::new(
@@ -437,6 +442,7 @@ impl Simulation {
             wall_slip: params.wall_slip,
             clamp_wall_pressure: params.clamp_wall_pressure,
             damping: params.damping.clone(),
+            skin: params.neighbor_skin * 2.0 * h,
         };
         let ws = Workspace::new(n, &init.wall_positions, domain, h);
         let mut sim = Self {
@@ -770,6 +776,10 @@ impl Simulation {
     /// The divergence that stopped the run, if any.
     pub fn divergence(&self) -> Option<&Diverged> {
         self.diverged.as_ref()
+    }
+    /// (rebuilds, reuses) of the neighbour lists so far.
+    pub fn neighbor_list_stats(&self) -> (u64, u64) {
+        (self.ws.rebuilds, self.ws.reuses)
     }
     /// Accumulated stage timings.
     pub fn stage_times(&self) -> StageTimes {

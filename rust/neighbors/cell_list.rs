@@ -199,6 +199,11 @@ impl NeighborLists {
         });
     }
 
+    /// Sorts every list by particle index (the canonical order the passes rely on).
+    pub fn sort_each(&mut self) {
+        self.lists.par_iter_mut().for_each(|l| l.sort_unstable());
+    }
+
     /// Neighbours of query `i`.
     #[inline]
     pub fn of(&self, i: usize) -> &[u32] {

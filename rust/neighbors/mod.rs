@@ -2,8 +2,9 @@
 //! filled by a stable counting sort) and its O(N²) brute-force twin used by the tests.
 //!
 //! Neighbour order is fixed: candidates are visited cell by cell (the 3×3 block, row-major from
-//! the lower left) and inside a cell in increasing particle index. This order does not depend
-//! on the number of threads, which keeps every per-particle sum bitwise reproducible.
+//! the lower left) and inside a cell in increasing particle index; the solver then sorts each
+//! list by index ([`NeighborLists::sort_each`]). Neither order depends on the number of
+//! threads, which keeps every per-particle sum bitwise reproducible.
 pub mod brute_force;
 pub mod cell_list;
 pub use cell_list::{CellList, NeighborLists};

@@ -29,3 +29,27 @@ pub fn psi(rho_i: Real, rho_j: Real, grad_i: Vec2, grad_j: Vec2, r_ji: Vec2) -> 
 pub fn diffusion_pair(psi_ij: Real, r_ji: Vec2, grad_w: Vec2, v_j: Real, r2: Real) -> Real {
     2.0 * psi_ij * r_ji.dot(grad_w) * v_j / r2
 }
+
+/// The same contribution written with `F_ij = W'(r)/r` (so `∇_i W_ij = F_ij r_ij`):
+/// `(r_j − r_i)·∇_i W_ij = −F_ij |r_ij|²`, hence the pair term is `−2 ψ_ij F_ij V_j` — no
+/// division by `|r_ij|²` and no dot product in the hot loop.
+#[inline]
+pub fn diffusion_pair_factored(psi_ij: Real, f_ij: Real, v_j: Real) -> Real {
+    -2.0 * psi_ij * f_ij * v_j
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn factored_form_equals_textbook_form() {
+        let k = crate::kernel::WendlandC2::new(0.02);
+        let r_ij = Vec2::new(0.013, -0.007);
+        let r2 = r_ij.length_squared();
+        let f = k.derivative_over_r(r2.sqrt());
+        let a = diffusion_pair(0.7, -r_ij, r_ij * f, 1e-4, r2);
+        let b = diffusion_pair_factored(0.7, f, 1e-4);
+        assert!((a - b).abs() < 1e-13 * a.abs());
+    }
+}

@@ -70,6 +70,7 @@ fn model(delta: Real, alpha: Real) -> Model {
         wall_slip: WallSlip::FreeSlip,
         clamp_wall_pressure: true,
         damping: Vec::new(),
+        skin: 0.0,
     }
 }
 
