@@ -150,7 +150,9 @@ def measure(
         ``H_d`` — splash height. The highest main-body particle beyond the jet strip
         (``|x − axis_x| > 3 dx``) and outside every damping zone (distance to the zone's wall
         face at least its thickness): ``H_d = max(0, y_top + dx/2 − H)``. This is the single
-        frame's value; :func:`impact_metrics` restricts it to the crown phase.
+        frame's value; :func:`impact_metrics` restricts it to the crown phase. ``H_d_v`` is
+        the vertical velocity of that highest particle (None without a ``v`` column), which
+        tells a drop still sinking into the pool (``v < 0``) from a rising crown.
 
         ``n_fragments`` — clusters other than the main body; ``largest_fragment_volume`` and
         ``fragment_volume`` — the largest and the total fragment volume [m² per metre depth]
@@ -173,9 +175,11 @@ def measure(
         if {"m", "rho"} <= set(frame.columns)
         else pl.lit(dx * dx, dtype=pl.Float64)
     )
+    vertical_velocity = pl.col("v") if "v" in frame.columns else pl.lit(None, pl.Float64)
     df = frame.select(
         pl.col("x").cast(pl.Float64),
         pl.col("y").cast(pl.Float64),
+        vertical_velocity.cast(pl.Float64).alias("v"),
         volume.alias("volume"),
         pl.Series("label", labels, dtype=pl.UInt32),
     )
@@ -221,7 +225,9 @@ def measure(
 
     H_s = height_above(main.filter(jet_strip))
     H_s_all = height_above(df.filter(jet_strip))
-    H_d = height_above(main.filter(~jet_strip & _outside_damping(damping)))
+    splash = main.filter(~jet_strip & _outside_damping(damping))
+    H_d = height_above(splash)
+    H_d_v = _first(splash.sort("y", descending=True).head(1), "v")
 
     out: dict[str, float | int | None] = {
         "H_c": H_c,
@@ -239,27 +245,35 @@ def measure(
     )
     out["fragment_volume"] = float(fragments.get_column("volume").sum())
     out["n_main"] = int(clusters.get_column("count")[0]) if clusters.height else 0
+    out["H_d_v"] = H_d_v
     return out
 
 
 def crown_phase(dx: float) -> pl.Expr:
     """Boolean expression over a run's metric time series (sorted by ``t``): the crown phase.
 
-    The crown phase starts at impact — the first snapshot whose main body holds more particles
-    than in the first snapshot (a drop has joined the pool) — and ends at the first later
-    snapshot where the single-frame splash height ``H_d`` has fallen below
-    :data:`CROWN_END_FRACTION` (½) of its running maximum since impact, once that maximum has
-    reached :data:`CROWN_MIN_PEAK` (3 dx): the crown has fallen back. Snapshots from that one
-    on are outside the phase, even if off-axis liquid rises again later (jet flanks, waves
-    coming back from the walls).  The frame needs columns ``n_main`` and ``H_d`` (single-frame).
+    * **Impact** is the first snapshot whose main body holds more particles than in the first
+      snapshot (a drop has joined the pool).
+    * **Start.** Right after impact the highest off-axis main-body liquid is usually the drop
+      itself, still sinking into the pool (a horizontal pair's drops are off the axis, and a
+      drop is wider than the ±3 dx jet strip). The crown phase starts at the first snapshot
+      from impact on whose highest off-axis particle is not moving down (``H_d_v ≥ 0``;
+      a missing velocity counts as not moving down).
+    * **End.** The crown has fallen back at the first later snapshot where the single-frame
+      ``H_d`` is below :data:`CROWN_END_FRACTION` (½) of its running maximum since the start,
+      once that maximum has reached :data:`CROWN_MIN_PEAK` (3 dx, a crown rather than surface
+      noise). Snapshots from then on are outside the phase, even if off-axis liquid rises again
+      (jet flanks, waves coming back from the walls).
+
+    The frame needs columns ``n_main``, ``H_d`` (single-frame) and ``H_d_v``.
     """
     impacted = (pl.col("n_main") > pl.col("n_main").first()).cum_max()
-    h_d_since = pl.when(impacted).then(pl.col("H_d")).otherwise(0.0)
-    peak = h_d_since.cum_max()
+    started = (impacted & (pl.col("H_d_v").fill_null(0.0) >= 0.0)).cum_max()
+    peak = pl.when(started).then(pl.col("H_d")).otherwise(0.0).cum_max()
     fallen = (
-        impacted & (peak >= CROWN_MIN_PEAK * dx) & (pl.col("H_d") < CROWN_END_FRACTION * peak)
+        started & (peak >= CROWN_MIN_PEAK * dx) & (pl.col("H_d") < CROWN_END_FRACTION * peak)
     ).cum_max()
-    return impacted & ~fallen
+    return started & ~fallen
 
 
 def _snapshot_files(run_dir: Path) -> list[Path]:
@@ -287,7 +301,8 @@ def impact_metrics(
 
     * ``H_d_frame`` (and ``_plus``): the single-frame splash height; ``H_d`` itself is kept
       only during the crown phase (see :func:`crown_phase`) and is null outside it.
-    * ``crown_phase``: whether the snapshot is in the crown phase.
+    * ``crown_phase``: whether the snapshot is in the crown phase (``H_d_v``, the vertical
+      velocity of the highest off-axis particle, decides its start).
     * ``D_c_crater`` (and ``_plus``): ``D_c`` up to the time of maximum ``H_c`` (the crater
       phase, SPEC §5), null after it.
     * ``kinetic``, ``potential``, ``compressible`` [J per metre depth] from ``energies.parquet``

@@ -304,9 +304,37 @@ def test_impact_metrics_over_a_synthetic_run(tmp_path: Path) -> None:
 
 def test_crown_phase_needs_a_real_crown() -> None:
     # Off-axis noise of one dx after impact is no crown: the phase does not end on it.
-    series = pl.DataFrame({"n_main": [10, 12, 12, 12, 12], "H_d": [0.0, 0.01, 0.0, 0.05, 0.02]})
+    series = pl.DataFrame(
+        {
+            "n_main": [10, 12, 12, 12, 12],
+            "H_d": [0.0, 0.01, 0.0, 0.05, 0.02],
+            "H_d_v": [0.0, 0.0, 0.0, 0.0, 0.0],
+        }
+    )
     phase = series.select(crown_phase(DX)).to_series().to_list()
     assert phase == [False, True, True, True, False]
+
+
+def test_crown_phase_starts_when_the_drop_has_sunk() -> None:
+    # After impact the off-axis top is the drop, moving down; then the crown overtakes it.
+    series = pl.DataFrame(
+        {
+            "n_main": [10, 12, 12, 12, 12, 12],
+            "H_d": [0.0, 0.2, 0.1, 0.15, 0.2, 0.05],
+            "H_d_v": [None, -2.0, -1.0, 1.0, None, -0.5],
+        }
+    )
+    phase = series.select(crown_phase(DX)).to_series().to_list()
+    assert phase == [False, False, False, True, True, False]
+
+
+def test_splash_velocity_of_the_highest_particle() -> None:
+    pts = crown(0.15)
+    f = frame(pts).with_columns(v=pl.col("y") - H)  # top particle moves at y - H
+    m = measure(f, surface_level=H, axis_x=AXIS, dx=DX, d=D)
+    assert m["H_d_v"] == pytest.approx(0.15 - DX / 2)
+    bare = pl.DataFrame({"x": pts[:, 0], "y": pts[:, 1]})
+    assert measure(bare, surface_level=H, axis_x=AXIS, dx=DX, d=D)["H_d_v"] is None
 
 
 def test_impact_metrics_needs_metadata(tmp_path: Path) -> None:
