@@ -25,3 +25,58 @@ fn one_and_two_threads_are_bitwise_identical_after_50_steps() {
     // The drop has moved: the comparison is not between two untouched states.
     assert!(a.velocities().iter().any(|v| v.length() > 1.0));
 }
+
+fn state_bits(s: &rsph::Simulation) -> Vec<u64> {
+    let mut out = vec![s.time().to_bits()];
+    for i in 0..s.positions().len() {
+        let (p, v) = (s.positions()[i], s.velocities()[i]);
+        out.extend([p.x.to_bits(), p.y.to_bits(), v.x.to_bits(), v.y.to_bits()]);
+        out.push(s.densities()[i].to_bits());
+    }
+    out
+}
+
+#[test]
+fn restart_from_state_is_bitwise_identical_to_uninterrupted_run() {
+    let dx = 0.01;
+    let mut whole = common::small_impact(dx, 2);
+    whole.step_n(80).unwrap();
+    let mut first = common::small_impact(dx, 2);
+    first.step_n(40).unwrap();
+    let init = rsph::InitialState {
+        fluid_positions: first.positions().to_vec(),
+        wall_positions: first.wall_positions().to_vec(),
+        fluid_velocities: first.velocities().to_vec(),
+        fluid_masses: first.masses().to_vec(),
+        fluid_densities: first.densities().to_vec(),
+        ..Default::default()
+    };
+    let mut resumed = rsph::Simulation::new(init, first.params().clone()).unwrap();
+    resumed.set_clock(first.time(), first.n_steps());
+    assert_eq!(resumed.dt().to_bits(), first.dt().to_bits());
+    resumed.step_n(40).unwrap();
+    assert_eq!(state_bits(&resumed), state_bits(&whole));
+}
+
+#[test]
+fn neighbour_skin_changes_speed_not_results() {
+    let dx = 0.01;
+    let mut a = common::small_impact(dx, 1);
+    let params = rsph::Params { neighbor_skin: 0.0, ..a.params().clone() };
+    let init = rsph::InitialState {
+        fluid_positions: a.positions().to_vec(),
+        wall_positions: a.wall_positions().to_vec(),
+        fluid_velocities: a.velocities().to_vec(),
+        fluid_masses: a.masses().to_vec(),
+        fluid_densities: a.densities().to_vec(),
+        ..Default::default()
+    };
+    let mut b = rsph::Simulation::new(init, params).unwrap();
+    a.step_n(60).unwrap();
+    b.step_n(60).unwrap();
+    let (rebuilds_a, reuses_a) = a.neighbor_list_stats();
+    let (_, reuses_b) = b.neighbor_list_stats();
+    assert!(reuses_a > 0 && rebuilds_a > 0, "the skin run must both reuse and rebuild lists");
+    assert_eq!(reuses_b, 0);
+    assert_eq!(state_bits(&a), state_bits(&b));
+}
