@@ -249,9 +249,7 @@ class Scenario:
                 raise ConfigError(
                     f"damping_walls: got {wall!r}; allowed: 'left', 'right', 'bottom'"
                 )
-            zones.append(
-                DampingZone(wall, faces[wall], self.damping_thickness, self.damping_beta)
-            )
+            zones.append(DampingZone(wall, faces[wall], self.damping_thickness, self.damping_beta))
         return tuple(zones)
 
     @property
@@ -278,10 +276,8 @@ class Scenario:
             )
         self.tank.cells(dx)
         for t in self.figure_times:
-            if not 0.0 <= t <= self.t_end:
-                raise ConfigError(
-                    f"figure_times: {t} s lies outside [0, t_end = {self.t_end}] s"
-                )
+            if not t >= 0.0:
+                raise ConfigError(f"figure_times: got {t} s; times must be >= 0")
         width, level = self.inner_width, self.surface_level
         ww = self.tank.width if self.tank.water_width is None else self.tank.water_width
         for k, drop in enumerate(self.drops):

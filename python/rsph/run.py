@@ -1,0 +1,470 @@
+"""`rsph.run`: run a scenario into a self-describing folder, resumable bit for bit.
+
+Outputs are described in :mod:`rsph.io`. Scheduling: samples (probes, energies) are due every
+``sample_every`` from t = 0, snapshots every ``output_every``, at each figure time and at
+``t_end``. Each due time ``T`` is served at the first step whose time is ``>= T`` —
+``Simulation.run`` never shortens a step, so the step sequence does not depend on the output
+times, and a run resumed from any snapshot (which holds the exact float64 state) retraces the
+uninterrupted run exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import polars as pl
+
+from . import io
+from ._core import ConfigError, SimulationDiverged, __version__
+from ._progress import Progress
+from ._simulation import Simulation
+from .scenarios import Scenario
+
+__all__ = ["RunResult", "run"]
+
+_EPS = 1e-12
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What :func:`run` did. ``os.fspath(result)`` is the run folder."""
+
+    path: Path
+    status: str  # "finished" (interrupts and divergence raise)
+    time: float
+    n_steps: int
+    wall_time_s: float
+    snapshots: int
+
+    def __fspath__(self) -> str:
+        return str(self.path)
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+def _grid(every: float, t_end: float) -> list[float]:
+    n = math.floor(t_end / every + 1e-9)
+    return [k * every for k in range(n + 1)]
+
+
+def _analysis(sc: Scenario) -> dict[str, Any]:
+    return {
+        "surface_level": sc.surface_level,
+        "axis_x": sc.axis_x,
+        "d": sc.drops[0].diameter if sc.drops else None,
+        "dx": sc.dx,
+        "damping": [
+            {"wall": z.wall, "face": z.face, "thickness": z.thickness, "beta": z.beta}
+            for z in sc.damping
+        ],
+        "tank": {"width": sc.inner_width, "depth": sc.surface_level},
+    }
+
+
+def _parameters(sc: Scenario, sim: Simulation) -> dict[str, Any]:
+    params = dict(sim.params)
+    params.update(
+        c0=sc.sound_speed,
+        c0_rule="given" if sc.c0 is not None else "10 * max(u_impact, sqrt(g H))",
+        u_impact=sc.impact_speed,
+        wall_layers=sc.wall_layers,
+        n_fluid=sim.n_fluid,
+        n_wall=sim.n_wall,
+    )
+    params.pop("threads", None)
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in params.items()}
+
+
+def _same_setup(a: dict[str, Any], b: dict[str, Any]) -> str | None:
+    """First field (other than end time and output schedule) in which two scenarios differ."""
+    free = {"t_end", "output_every", "figure_times", "description"}
+    for key in a:
+        if key not in free and a.get(key) != b.get(key):
+            return key
+    return None
+
+
+class _Runner:
+    """One session of a run: fresh or resumed."""
+
+    def __init__(
+        self,
+        sc: Scenario,
+        run_dir: Path,
+        t_end: float,
+        output_every: float,
+        threads: int | None,
+        progress: bool,
+        resume: bool,
+        command: Sequence[str] | None,
+    ) -> None:
+        self.sc, self.dir, self.t_end, self.output_every = sc, run_dir, t_end, output_every
+        self.progress_enabled = progress
+        self.command = list(command) if command is not None else None
+        self.index: list[dict[str, Any]] = []
+        self.energies: list[dict[str, float]] = []
+        self.probes: list[dict[str, float]] = []
+        self.meta: dict[str, Any] = {}
+        if resume and (run_dir / "meta.json").exists():
+            self._load(threads)
+        else:
+            self._fresh(threads)
+
+    # -- setup ---------------------------------------------------------------------------------
+    def _fresh(self, threads: int | None) -> None:
+        self.sim = self.sc.build(threads=threads)
+        walls = self.sim.wall_positions
+        (self.dir / "snapshots").mkdir(parents=True, exist_ok=True)
+        io.write_parquet(
+            self.dir / "snapshots" / "walls.parquet",
+            pl.DataFrame({"x": walls[:, 0], "y": walls[:, 1]}),
+        )
+        io.write_vtu(self.dir / "vtk" / "walls.vtu", walls)
+        self.meta = {
+            "rsph_version": __version__,
+            "case": self.sc.name,
+            "description": self.sc.description,
+            "status": "running",
+            "command": self.command,
+            "started_at": _now(),
+            "finished_at": None,
+            "t_end": self.t_end,
+            "output_every": self.output_every,
+            "sample_every": self.sc.sample_every,
+            "figure_times": list(self.sc.figure_times),
+            "parameters": _parameters(self.sc, self.sim),
+            "tank": {
+                "width": self.sc.inner_width,
+                "depth": self.sc.surface_level,
+                "water_width": self.sc.tank.water_width,
+                "wall_height": self.sc.wall_top,
+            },
+            "drops": [
+                {"center": list(d.center), "diameter": d.diameter, "velocity": list(d.velocity)}
+                for d in self.sc.drops
+            ],
+            "probes": [list(p) for p in self.sc.probes],
+            "damping": _analysis(self.sc)["damping"],
+            "analysis": _analysis(self.sc),
+            "scenario": self.sc.to_dict(),
+            "n_fluid": self.sim.n_fluid,
+            "n_wall": self.sim.n_wall,
+            "threads": self.sim.threads,
+            "steps": 0,
+            "sim_time": 0.0,
+            "wall_time_s": 0.0,
+            "particle_steps_per_s": None,
+            "sessions": [],
+            "host": {
+                "python": platform.python_version(),
+                "machine": platform.machine(),
+                "cpus": os.cpu_count(),
+            },
+        }
+        self.wall_before = 0.0
+
+    def _load(self, threads: int | None) -> None:
+        meta = io.read_meta(self.dir)
+        saved = Scenario.from_dict(meta["scenario"])
+        differs = _same_setup(saved.to_dict(), self.sc.to_dict())
+        if differs is not None:
+            raise ConfigError(
+                f"cannot resume {self.dir}: it was run with a different {differs!r} "
+                f"({meta['scenario'].get(differs)!r} there, {self.sc.to_dict().get(differs)!r} "
+                "now)"
+            )
+        self.index = io.read_index(self.dir)
+        if not self.index:
+            raise ConfigError(f"cannot resume {self.dir}: it holds no readable snapshot")
+        last = self.index[-1]
+        frame = io.read_snapshot(self.dir / "snapshots" / last["file"])
+        state = {c: frame[c].to_numpy() for c in ("x", "y", "u", "v", "rho", "m")}
+        self.sim = self.sc.build(threads=threads, state=state)
+        self.sim.set_clock(float(last["t"]), int(last["n_steps"]))
+        t_s = self.sim.time
+        for name, rows in (("energies", self.energies), ("probes", self.probes)):
+            path = self.dir / f"{name}.parquet"
+            if path.exists():
+                rows.extend(pl.read_parquet(path).filter(pl.col("t") <= t_s).to_dicts())
+        self.meta = meta
+        self.meta.update(
+            status="running",
+            t_end=self.t_end,
+            output_every=self.output_every,
+            figure_times=list(self.sc.figure_times),
+            threads=self.sim.threads,
+            scenario=self.sc.to_dict(),
+        )
+        self.wall_before = float(meta.get("wall_time_s", 0.0))
+
+    # -- outputs -------------------------------------------------------------------------------
+    def _sample(self) -> None:
+        sim, t = self.sim, self.sim.time
+        e = sim.energies()
+        self.energies.append(
+            {
+                "t": t,
+                "n_steps": sim.n_steps,
+                "kinetic": e["kinetic"],
+                "potential": e["potential"],
+                "compressible": e["compressible"],
+            }
+        )
+        if self.sc.probes:
+            pts = np.asarray(self.sc.probes, dtype=np.float64)
+            vel, p = sim.probe(pts)
+            for k, (x, y) in enumerate(pts):
+                self.probes.append(
+                    {"t": t, "probe": k, "x": x, "y": y, "u": vel[k, 0], "v": vel[k, 1], "p": p[k]}
+                )
+
+    def _write_series(self) -> None:
+        io.write_parquet(
+            self.dir / "energies.parquet",
+            pl.DataFrame(
+                self.energies,
+                schema={
+                    "t": pl.Float64,
+                    "n_steps": pl.Int64,
+                    "kinetic": pl.Float64,
+                    "potential": pl.Float64,
+                    "compressible": pl.Float64,
+                },
+            ),
+        )
+        if self.sc.probes:
+            io.write_parquet(
+                self.dir / "probes.parquet",
+                pl.DataFrame(
+                    self.probes,
+                    schema={
+                        "t": pl.Float64,
+                        "probe": pl.Int64,
+                        "x": pl.Float64,
+                        "y": pl.Float64,
+                        "u": pl.Float64,
+                        "v": pl.Float64,
+                        "p": pl.Float64,
+                    },
+                ),
+            )
+
+    def _snapshot(self, reason: str) -> None:
+        sim = self.sim
+        if self.index and self.index[-1]["n_steps"] == sim.n_steps:
+            last = self.index[-1]
+            if reason not in last["reason"]:
+                last["reason"] = f"{last['reason']}+{reason}"
+                io.write_json(self.dir / "snapshots" / "index.json", self.index)
+            return
+        k = self.index[-1]["index"] + 1 if self.index else 0
+        frame = io.snapshot_frame(
+            sim.time, sim.positions, sim.velocities, sim.pressure, sim.density, sim.mass
+        )
+        # Series first, index last: a kill in between leaves the index pointing at a
+        # complete, older snapshot, and resume drops series rows newer than it.
+        self._write_series()
+        io.write_parquet(io.snapshot_path(self.dir, k), frame)
+        io.write_vtu(
+            self.dir / "vtk" / f"{k:06d}.vtu",
+            np.column_stack([frame["x"].to_numpy(), frame["y"].to_numpy()]),
+            {
+                "id": frame["id"].to_numpy(),
+                "velocity": np.column_stack([frame["u"].to_numpy(), frame["v"].to_numpy()]),
+                "p": frame["p"].to_numpy(),
+                "rho": frame["rho"].to_numpy(),
+                "m": frame["m"].to_numpy(),
+            },
+        )
+        self.index.append(
+            {
+                "index": k,
+                "file": f"{k:06d}.parquet",
+                "t": sim.time,
+                "n_steps": sim.n_steps,
+                "reason": reason,
+            }
+        )
+        io.write_pvd(
+            self.dir / "particles.pvd", [(e["t"], f"vtk/{e['index']:06d}.vtu") for e in self.index]
+        )
+        io.write_json(self.dir / "snapshots" / "index.json", self.index)
+        self._write_meta()
+
+    def _write_meta(self, status: str | None = None) -> None:
+        sim = self.sim
+        wall = self.wall_before + (time.perf_counter() - self.session_start)
+        if status is not None:
+            self.meta["status"] = status
+        steps = sim.n_steps
+        self.meta.update(
+            steps=steps,
+            sim_time=sim.time,
+            wall_time_s=wall,
+            particle_steps_per_s=(sim.n_fluid + sim.n_wall) * steps / wall if wall > 0 else None,
+        )
+        session = dict(
+            self.session,
+            ended_at=_now(),
+            to_t=sim.time,
+            steps=steps - self.steps0,
+            wall_time_s=time.perf_counter() - self.session_start,
+        )
+        self.meta["sessions"] = [*self.sessions_before, session]
+        io.write_json(self.dir / "meta.json", self.meta)
+
+    # -- the loop ------------------------------------------------------------------------------
+    def execute(self) -> RunResult:
+        sim, sc = self.sim, self.sc
+        t0 = sim.time
+        self.steps0 = sim.n_steps
+        self.session_start = time.perf_counter()
+        self.sessions_before = list(self.meta.get("sessions", []))
+        self.session = {"started_at": _now(), "from_t": t0, "threads": sim.threads}
+        resumed = bool(self.index)
+        after = (lambda t: t > t0 + _EPS) if resumed else (lambda t: True)
+        samples = [t for t in _grid(sc.sample_every, self.t_end) if after(t)]
+        outputs = {t: "output" for t in _grid(self.output_every, self.t_end)}
+        for t in sc.figure_times:
+            outputs[t] = "figure"
+        outputs[self.t_end] = "end"
+        due = sorted((t, r) for t, r in outputs.items() if after(t) and t <= self.t_end)
+        bar = Progress(t0, self.t_end, sim.n_steps, enabled=self.progress_enabled)
+        si = oi = 0
+        try:
+            while si < len(samples) or oi < len(due):
+                target = min(
+                    samples[si] if si < len(samples) else math.inf,
+                    due[oi][0] if oi < len(due) else math.inf,
+                )
+                if sim.time < target:
+                    sim.run(target)
+                while si < len(samples) and samples[si] <= sim.time:
+                    si += 1
+                    if si == len(samples) or samples[si] > sim.time:
+                        self._sample()
+                reasons = []
+                while oi < len(due) and due[oi][0] <= sim.time:
+                    reasons.append(due[oi][1])
+                    oi += 1
+                if reasons:
+                    self._snapshot("+".join(dict.fromkeys(reasons)))
+                bar.update(sim.time, sim.n_steps)
+        except KeyboardInterrupt:
+            bar.close()
+            self._snapshot("interrupt")
+            self._write_meta("interrupted")
+            raise
+        except SimulationDiverged as exc:
+            bar.close()
+            self.meta["diverged"] = {
+                "step": exc.step,
+                "time": exc.time,
+                "particle": exc.particle,
+                "reason": exc.reason,
+            }
+            self._write_series()
+            self._write_meta("diverged")
+            raise
+        bar.update(sim.time, sim.n_steps, force=True)
+        bar.close()
+        self.meta["finished_at"] = _now()
+        self._write_meta("finished")
+        return RunResult(
+            self.dir,
+            "finished",
+            sim.time,
+            sim.n_steps,
+            float(self.meta["wall_time_s"]),
+            len(self.index),
+        )
+
+
+def run(
+    scenario: Scenario,
+    out_dir: str | os.PathLike[str],
+    t_end: float | None = None,
+    output_every: float | None = None,
+    threads: int | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    figures: bool = True,
+    command: Sequence[str] | None = None,
+) -> RunResult:
+    """Run ``scenario`` into the folder ``out_dir`` (created; must be empty unless resuming).
+
+    Args:
+        scenario: what to run (see :mod:`rsph.scenarios`).
+        out_dir: the run folder itself.
+        t_end: end time [s]; default ``scenario.t_end``.
+        output_every: snapshot interval [s]; default ``scenario.output_every``.
+        threads: solver threads (None: all cores); results do not depend on it.
+        resume: continue the run in ``out_dir`` from its last snapshot (a folder without
+            ``meta.json`` starts fresh). The scenario must match the saved one except for
+            the end time and output schedule.
+        progress: draw a progress bar on stderr.
+        figures: draw the figures at the end (see :mod:`rsph.plotting`).
+        command: the command line to record in ``meta.json`` (the CLI passes its own).
+
+    Returns:
+        A :class:`RunResult`; ``os.fspath`` of it is the run folder.
+
+    Raises:
+        ConfigError: bad scenario, non-empty folder without ``resume``, mismatched resume.
+        SimulationDiverged: the solver blew up; the folder keeps the snapshots so far and
+            ``meta.json`` says where (status ``"diverged"``).
+        KeyboardInterrupt: after writing a final snapshot (status ``"interrupted"``); resume
+            with ``resume=True``.
+    """
+    if not isinstance(scenario, Scenario):
+        raise ConfigError(f"scenario: got {type(scenario).__name__}; must be an rsph Scenario")
+    scenario.validate()
+    run_dir = Path(out_dir)
+    t_end = scenario.t_end if t_end is None else t_end
+    output_every = scenario.output_every if output_every is None else output_every
+    scenario = scenario.replace(t_end=t_end, output_every=output_every)
+    scenario.validate()
+    if run_dir.exists() and not run_dir.is_dir():
+        raise ConfigError(f"output folder {run_dir} exists and is not a folder")
+    if run_dir.is_dir() and any(run_dir.iterdir()) and not resume:
+        raise ConfigError(
+            f"output folder {run_dir} exists and is not empty; "
+            "pass resume=True (--resume) to continue it, or choose another folder"
+        )
+    runner = _Runner(
+        scenario, run_dir, float(t_end), float(output_every), threads, progress, resume, command
+    )
+    result = runner.execute()
+    if figures:
+        from .plotting import plot_run
+
+        plot_run(run_dir)
+    return result
+
+
+def resume_hint(run_dir: str | os.PathLike[str]) -> str:
+    """How to continue an interrupted run, for messages."""
+    try:
+        cmd = io.read_meta(run_dir).get("command")
+    except (OSError, ValueError):
+        cmd = None
+    if cmd:
+        args = [a for a in cmd if a != "--resume"]
+        return " ".join([*args, "--resume"])
+    return f"rsph.run(scenario, {os.fspath(run_dir)!r}, resume=True)"
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit("use the rsph command line: rsph run CASE")

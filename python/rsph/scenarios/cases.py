@@ -1,0 +1,189 @@
+"""The paper's cases (SPEC §4) and the validation cases, by name.
+
+Paper: Zheng, Zhou, Zhang, "Simulation of complex flow of multi-droplet impingement on a free
+surface by δ-SPH method", Chinese J. Comput. Mech. 41(6), 2024. All paper cases: tank
+L = 2.0 m, H = 1.0 m, d = 0.2 m, drops at rest, 0.1 m damping zones on left, right and floor.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from .._core import ConfigError
+from ._model import Drop, Scenario, Tank, replace_fields
+
+__all__ = ["get", "horizontal_pair", "list_cases", "vertical_pair"]
+
+_D = 0.2  # drop diameter [m]
+_H = 1.0  # pool depth [m]
+_POOL = Tank(width=2.0, depth=_H)
+
+
+def _paper(name: str, description: str, drops: list[Drop], **kw: Any) -> Scenario:
+    return Scenario(tank=_POOL, drops=tuple(drops), name=name, description=description, **kw)
+
+
+def single() -> Scenario:
+    return _paper(
+        "single",
+        "one drop (d = 0.2 m) from (1.0, 1.5): crater, crown, Worthington jet (Fig. 1)",
+        [Drop((1.0, 1.5), _D)],
+        t_end=1.0,
+        figure_times=(0.52, 0.84),
+    )
+
+
+def single_gauge() -> Scenario:
+    return _paper(
+        "single-gauge",
+        "one drop (d = 0.3 m) from (1.0, 1.7); u, v, p at the gauge (1.0, 0.5) (Fig. 2)",
+        [Drop((1.0, 1.7), 0.3)],
+        t_end=1.0,
+        probes=((1.0, 0.5),),
+        sample_every=0.002,
+    )
+
+
+def vertical() -> Scenario:
+    return _paper(
+        "vertical",
+        "two drops one above the other, (1, 1.2) and (1, 1.5) (Fig. 3)",
+        [Drop((1.0, 1.2), _D), Drop((1.0, 1.5), _D)],
+        t_end=1.0,
+        figure_times=(0.34, 0.54, 0.88),
+    )
+
+
+def horizontal() -> Scenario:
+    return _paper(
+        "horizontal",
+        "two drops side by side, (0.75, 1.5) and (1.25, 1.5) (Fig. 4)",
+        [Drop((0.75, 1.5), _D), Drop((1.25, 1.5), _D)],
+        t_end=1.0,
+        figure_times=(0.30, 0.60, 0.98),
+    )
+
+
+def rhombus() -> Scenario:
+    return _paper(
+        "rhombus",
+        "four drops in a rhombus around (1, 1.35) (Fig. 8)",
+        [
+            Drop((1.0, 1.2), _D),
+            Drop((1.0, 1.5), _D),
+            Drop((0.75, 1.35), _D),
+            Drop((1.25, 1.35), _D),
+        ],
+        t_end=0.5,
+        figure_times=(0.22, 0.28, 0.38),
+    )
+
+
+def vertical_pair(s_h_plus: float, h_plus: float = 1.0, **overrides: Any) -> Scenario:
+    """Vertical sweep case (Fig. 6): lower drop centre at ``(1, H + h⁺ d)``, the upper one
+    ``s_h⁺ d`` above it. Keyword overrides as in :func:`get` (e.g. ``dx=0.01``)."""
+    y0 = _H + h_plus * _D
+    sc = _paper(
+        f"vertical-pair-s{s_h_plus:g}-h{h_plus:g}",
+        f"vertical pair, s_h+ = {s_h_plus:g}, h+ = {h_plus:g} (Fig. 6)",
+        [Drop((1.0, y0), _D), Drop((1.0, y0 + s_h_plus * _D), _D)],
+        t_end=0.8,
+        figure_times=(0.3, 0.6),
+    )
+    return replace_fields(sc, overrides)
+
+
+def horizontal_pair(s_l_plus: float, h_plus: float = 1.9, **overrides: Any) -> Scenario:
+    """Horizontal sweep case (Fig. 7): centres ``(1 ∓ s_l⁺ d / 2, H + h⁺ d)``."""
+    y0 = _H + h_plus * _D
+    half = 0.5 * s_l_plus * _D
+    sc = _paper(
+        f"horizontal-pair-s{s_l_plus:g}-h{h_plus:g}",
+        f"horizontal pair, s_l+ = {s_l_plus:g}, h+ = {h_plus:g} (Fig. 7)",
+        [Drop((1.0 - half, y0), _D), Drop((1.0 + half, y0), _D)],
+        t_end=1.0,
+        figure_times=(0.3, 0.6),
+    )
+    return replace_fields(sc, overrides)
+
+
+def still_tank() -> Scenario:
+    """Hydrostatic pool at rest; no damping, so anything that moves is the scheme's error."""
+    return Scenario(
+        tank=Tank(width=2.0, depth=_H, wall_height=1.5),
+        name="still-tank",
+        description="pool at rest (2.0 m x 1.0 m): hydrostatic pressure, spurious velocity",
+        t_end=1.0,
+        probes=((1.0, 0.1), (1.0, 0.5), (0.05, 0.5)),
+        damping_walls=(),
+        dx=0.02,
+    )
+
+
+# Dam break after Buchner (2002) / Marrone et al. (2011): column H = 0.6 m, W = 2H, tank
+# 5.366 H long; sensors on the far wall at the De Courcy (2024) heights (6, 30, 60, 160 mm),
+# probed at the first fluid cell centre off the wall, and at Buchner's P2 (0.584 m).
+_DB_H = 0.6
+_DB_L = 5.366 * _DB_H
+
+
+def dam_break() -> Scenario:
+    dx = 0.015
+    x_probe = round(_DB_L / dx) * dx - 0.5 * dx
+    return Scenario(
+        tank=Tank(
+            width=_DB_L, depth=_DB_H, water_width=2 * _DB_H, wall_height=3 * _DB_H, snap=True
+        ),
+        name="dam-break",
+        description="dam break, column 0.6 m x 1.2 m in a 3.22 m tank; far-wall pressures",
+        dx=dx,
+        t_end=8.0 * (_DB_H / 9.81) ** 0.5,
+        figure_times=(0.4, 0.8, 1.2),
+        probes=tuple((x_probe, y) for y in (0.006, 0.030, 0.060, 0.160, 0.584)),
+        sample_every=0.002,
+        c0=10.0 * (2 * 9.81 * _DB_H) ** 0.5,
+        damping_walls=(),
+    )
+
+
+def martin_moyce() -> Scenario:
+    """Martin & Moyce (1952) surge front: column a wide, 2a high, tank 6a long."""
+    a = 0.5
+    return Scenario(
+        tank=Tank(width=6 * a, depth=2 * a, water_width=a, wall_height=4 * a, snap=True),
+        name="martin-moyce",
+        description="collapse of a 0.5 m x 1.0 m column in a 3 m tank: surge front",
+        dx=0.02,
+        t_end=0.6,  # T = t sqrt(2g/a) ≈ 3.8, past the last measured front
+        figure_times=(0.2, 0.4),
+        c0=10.0 * (2 * 9.81 * 2 * a) ** 0.5,
+        damping_walls=(),
+    )
+
+
+CASES: dict[str, Callable[[], Scenario]] = {
+    "single": single,
+    "single-gauge": single_gauge,
+    "vertical": vertical,
+    "horizontal": horizontal,
+    "rhombus": rhombus,
+    "still-tank": still_tank,
+    "dam-break": dam_break,
+    "martin-moyce": martin_moyce,
+}
+
+
+def list_cases() -> dict[str, str]:
+    """``{name: one-line description}`` of every named case."""
+    return {name: make().description for name, make in CASES.items()}
+
+
+def get(name: str, **overrides: Any) -> Scenario:
+    """The named case with keyword overrides (``get("vertical", dx=0.005, t_end=0.3)``).
+
+    Tank fields are overridden as ``**{"tank.depth": 0.8}`` or ``tank=Tank(...)``.
+    """
+    if name not in CASES:
+        raise ConfigError(f"unknown case {name!r}; known cases: {', '.join(CASES)}")
+    return replace_fields(CASES[name](), overrides)
