@@ -1,8 +1,8 @@
 //! One evaluation of the right-hand side `(Dρ/Dt, Du/Dt)` at a given fluid state.
 //!
 //! Three neighbour passes, each a per-particle gather (`par_iter_mut`, every particle writes
-//! only its own slot, fixed neighbour order), so the result is bitwise independent of the
-//! number of threads:
+//! only its own slot, neighbours in a canonical order), so the result is bitwise independent
+//! of the number of threads:
 //!
 //! 1. walls: Adami extrapolation `p_w`, `ρ_w`, `ũ_w` from fluid neighbours
 //!    ([`crate::boundary::adami`]);
@@ -11,8 +11,13 @@
 //! 3. fluid: continuity with the δ-term and momentum with pressure, gravity, artificial
 //!    viscosity and damping ([`crate::physics`]).
 //!
-//! Neighbour lists are rebuilt once per evaluation from a cell list with cells of side `2h`
-//! and reused by the three passes.
+//! Data layout: everything a neighbour contributes (position, velocity, density, volume,
+//! density gradient) sits in one 64-byte [`Packed`] record, so a neighbour costs one cache
+//! line; walls follow the fluid in the same array with `u = ũ_w`, `ρ = ρ_w`, `V = dx²`.
+//! Pressure is recomputed from density (`p = c0² (ρ − ρ0)`, one multiply–add) instead of being
+//! stored. Neighbour lists ([`crate::neighbors::NeighborLists`]) are Verlet lists with a skin,
+//! sorted by index: fluid neighbours come first, walls (indices ≥ N) last, so each pass runs
+//! two branch-free loops.
 
 use crate::boundary::adami::{Extrapolation, WallSlip};
 use crate::kernel::WendlandC2;
@@ -50,7 +55,23 @@ pub struct Model {
     pub skin: Real,
 }
 
-/// A fluid state to evaluate.
+/// What a particle contributes to its neighbours' sums: one cache line.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(C, align(64))]
+pub struct Packed {
+    /// Position.
+    pub pos: Vec2,
+    /// Velocity (walls: `ũ_w` for the no-slip viscous term).
+    pub vel: Vec2,
+    /// Renormalised density gradient (fluid only).
+    pub grad: Vec2,
+    /// Density (walls: `ρ_w` from the EOS of `p_w`).
+    pub rho: Real,
+    /// Volume `m/ρ` (walls: `dx²`).
+    pub vol: Real,
+}
+
+/// A fluid state to evaluate, as separate arrays (used to fill [`Packed`]).
 #[derive(Clone, Copy)]
 pub struct StateRef<'a> {
     /// Positions.
@@ -63,78 +84,87 @@ pub struct StateRef<'a> {
     pub mass: &'a [Real],
 }
 
+/// Wall-clock timings of the step stages, accumulated [s].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StageTimes {
+    /// Cell list and neighbour lists (including the skin check).
+    pub neighbors: f64,
+    /// Adami wall pass.
+    pub walls: f64,
+    /// `L` matrix and density gradient.
+    pub gradient: f64,
+    /// Continuity, δ-term, momentum.
+    pub forces: f64,
+    /// Predictor, corrector, packing, time step and checks.
+    pub integration: f64,
+}
+
 /// Buffers reused across evaluations (no allocation after the first few steps).
 #[derive(Debug, Clone)]
 pub struct Workspace {
-    /// Fluid positions followed by wall positions.
-    pub all_pos: Vec<Vec2>,
-    /// Number of fluid particles at the head of `all_pos`.
+    /// Fluid records followed by wall records.
+    pub packed: Vec<Packed>,
+    /// Number of fluid particles at the head of `packed`.
     pub n_fluid: usize,
-    /// Cell list over `all_pos`.
-    pub cells: CellList,
-    /// Fluid neighbours (fluid and wall indices into `all_pos`).
-    pub fluid_neighbors: NeighborLists,
-    /// Wall neighbours (fluid indices only).
-    pub wall_neighbors: NeighborLists,
-    /// Fluid pressure.
-    pub pressure: Vec<Real>,
-    /// Fluid volume `m/ρ`.
-    pub volume: Vec<Real>,
-    /// Wall pressure (Adami).
+    /// Adami wall pressure.
     pub wall_pressure: Vec<Real>,
-    /// Wall density from the EOS of `wall_pressure`.
-    pub wall_density: Vec<Real>,
-    /// Wall velocity for the no-slip viscous term.
-    pub wall_velocity: Vec<Vec2>,
-    /// Renormalised density gradient.
-    pub grad_rho: Vec<Vec2>,
     /// Whether `L_i` was the inverse (true) or the identity fallback.
     pub l_inverted: Vec<bool>,
-    /// Fluid positions at the last neighbour-list build.
-    pub reference_pos: Vec<Vec2>,
-    /// List radius (support + skin) of the last build; 0 before the first.
-    pub built_radius: Real,
-    /// Grid bounds.
-    pub cells_bounds: (Vec2, Vec2),
-    /// Number of list rebuilds and reuses (diagnostics).
+    cells: CellList,
+    cells_bounds: (Vec2, Vec2),
+    fluid_neighbors: NeighborLists,
+    wall_neighbors: NeighborLists,
+    /// Positions of fluid and walls at the last list build (the cell list sorts these).
+    list_pos: Vec<Vec2>,
+    built_radius: Real,
+    /// Number of list rebuilds (diagnostics).
     pub rebuilds: u64,
-    /// See `rebuilds`.
+    /// Number of list reuses (diagnostics).
     pub reuses: u64,
 }
 
 impl Workspace {
     /// Buffers for `n_fluid` fluid and the given walls, with a grid over `domain`.
     pub fn new(n_fluid: usize, walls: &[Vec2], domain: [Real; 4], h: Real) -> Self {
-        let mut all_pos = vec![Vec2::ZERO; n_fluid];
-        all_pos.extend_from_slice(walls);
         let m = walls.len();
+        let mut packed = vec![Packed::default(); n_fluid + m];
+        for (w, p) in walls.iter().enumerate() {
+            packed[n_fluid + w].pos = *p;
+        }
+        let lo = Vec2::new(domain[0], domain[1]);
+        let hi = Vec2::new(domain[2], domain[3]);
         Self {
-            all_pos,
+            packed,
             n_fluid,
-            cells: CellList::new(
-                Vec2::new(domain[0], domain[1]),
-                Vec2::new(domain[2], domain[3]),
-                2.0 * h,
-            ),
-            reference_pos: Vec::new(),
-            built_radius: 0.0,
-            cells_bounds: (Vec2::new(domain[0], domain[1]), Vec2::new(domain[2], domain[3])),
-            rebuilds: 0,
-            reuses: 0,
+            wall_pressure: vec![0.0; m],
+            l_inverted: vec![false; n_fluid],
+            cells: CellList::new(lo, hi, 2.0 * h),
+            cells_bounds: (lo, hi),
             fluid_neighbors: NeighborLists::default(),
             wall_neighbors: NeighborLists::default(),
-            pressure: vec![0.0; n_fluid],
-            volume: vec![0.0; n_fluid],
-            wall_pressure: vec![0.0; m],
-            wall_density: vec![0.0; m],
-            wall_velocity: vec![Vec2::ZERO; m],
-            grad_rho: vec![Vec2::ZERO; n_fluid],
-            l_inverted: vec![false; n_fluid],
+            list_pos: Vec::new(),
+            built_radius: 0.0,
+            rebuilds: 0,
+            reuses: 0,
         }
     }
 
-    /// Copies fluid positions in; rebuilds the cell list and both neighbour lists when a
-    /// particle may have crossed into the support since the last build.
+    /// Fills the fluid records from `s` (position, velocity, density, volume).
+    pub fn pack(&mut self, s: StateRef<'_>) {
+        let n = self.n_fluid;
+        self.packed[..n]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, r)| {
+                r.pos = s.pos[i];
+                r.vel = s.vel[i];
+                r.rho = s.rho[i];
+                r.vol = s.mass[i] / s.rho[i];
+            });
+    }
+
+    /// Rebuilds the cell list and both neighbour lists when a particle may have crossed into
+    /// the support since the last build.
     ///
     /// Lists hold every pair closer than `radius + skin` (Verlet lists). They stay valid while
     /// no fluid particle has moved more than `skin / 2` since the build (two particles closing
@@ -142,16 +172,14 @@ impl Workspace {
     /// Each list is sorted by particle index and every pass skips pairs at `r ≥ radius`, so
     /// the sums run over exactly the pairs within the support in a canonical order: results do
     /// not depend on when the lists were last built — which keeps restarts bitwise exact.
-    pub fn update_neighbors(&mut self, pos: &[Vec2], radius: Real, skin: Real) {
+    pub fn update_neighbors(&mut self, radius: Real, skin: Real) {
         let n = self.n_fluid;
-        self.all_pos[..n].copy_from_slice(pos);
-        let fresh = self.built_radius != radius + skin || self.reference_pos.len() != n;
-        if !fresh {
-            let max_disp2 = self
-                .reference_pos
+        let list_radius = radius + skin;
+        if self.built_radius == list_radius && self.list_pos.len() == self.packed.len() {
+            let max_disp2 = self.packed[..n]
                 .par_iter()
-                .zip(pos.par_iter())
-                .map(|(a, b)| (*a - *b).length_squared())
+                .zip(self.list_pos[..n].par_iter())
+                .map(|(a, b)| (a.pos - *b).length_squared())
                 .reduce(|| 0.0, Real::max);
             if 4.0 * max_disp2 < skin * skin {
                 self.reuses += 1;
@@ -159,146 +187,150 @@ impl Workspace {
             }
         }
         self.rebuilds += 1;
-        let list_radius = radius + skin;
         if self.cells.cell_size() < list_radius {
             let (lo, hi) = self.cells_bounds;
             self.cells = CellList::new(lo, hi, list_radius);
         }
-        self.cells.build(&self.all_pos);
+        self.list_pos.clear();
+        self.list_pos.extend(self.packed.iter().map(|p| p.pos));
+        self.cells.build(&self.list_pos);
         self.fluid_neighbors
-            .rebuild(&self.cells, &self.all_pos, n, list_radius, |_| true);
-        let wall_part = &self.all_pos[n..];
-        self.wall_neighbors.rebuild_for_points(
+            .rebuild(&self.cells, &self.list_pos, n, list_radius, |_| true);
+        let walls = &self.list_pos[n..];
+        self.wall_neighbors.rebuild_with(
             &self.cells,
-            &self.all_pos,
-            wall_part,
+            &self.list_pos,
+            walls.len(),
+            |w| walls[w],
             list_radius,
-            |j| (j as usize) < n,
+            |_, j| (j as usize) < n,
         );
-        self.fluid_neighbors.sort_each();
-        self.wall_neighbors.sort_each();
-        self.reference_pos.clear();
-        self.reference_pos.extend_from_slice(pos);
         self.built_radius = list_radius;
+    }
+
+    /// Bytes held by the workspace (capacity).
+    pub fn heap_bytes(&self) -> usize {
+        self.packed.capacity() * std::mem::size_of::<Packed>()
+            + self.list_pos.capacity() * std::mem::size_of::<Vec2>()
+            + self.wall_pressure.capacity() * 8
+            + self.l_inverted.capacity()
+            + self.cells.heap_bytes()
+            + self.fluid_neighbors.heap_bytes()
+            + self.wall_neighbors.heap_bytes()
     }
 }
 
-/// Pass 1: wall pressure, density and velocity from the current fluid state.
-pub fn wall_pass(model: &Model, s: StateRef<'_>, ws: &mut Workspace) {
+/// Index in a sorted list where wall neighbours (indices ≥ `n`) begin.
+#[inline]
+fn split_at_walls(list: &[u32], n: usize) -> usize {
+    list.partition_point(|&j| (j as usize) < n)
+}
+
+/// Pass 1: wall pressure, density and velocity from the current fluid records.
+pub fn wall_pass(model: &Model, ws: &mut Workspace) {
     let n = ws.n_fluid;
     let k = model.kernel;
     let g = model.gravity; // a_w = 0 for a fixed tank
     let support_sq = k.support_sq();
-    let all_pos = &ws.all_pos;
+    let eos = model.eos;
+    let v_wall = model.dx * model.dx;
     let lists = &ws.wall_neighbors;
-    let pressure = &ws.pressure;
-    ws.wall_pressure
+    let (fluid, walls) = ws.packed.split_at_mut(n);
+    let fluid = &*fluid;
+    walls
         .par_iter_mut()
-        .zip(ws.wall_velocity.par_iter_mut())
+        .zip(ws.wall_pressure.par_iter_mut())
         .enumerate()
-        .for_each(|(w, (p_w, u_w))| {
-            let r_w = all_pos[n + w];
+        .for_each(|(w, (rec, p_w))| {
+            let r_w = rec.pos;
             let mut acc = Extrapolation::default();
             for &f in lists.of(w) {
-                let f = f as usize;
-                let r_wf = r_w - s.pos[f];
+                let nb = &fluid[f as usize];
+                let r_wf = r_w - nb.pos;
                 let r2 = r_wf.length_squared();
                 if r2 >= support_sq {
                     continue;
                 }
                 let wv = k.value(r2.sqrt());
-                acc.add(wv, pressure[f], s.rho[f], s.vel[f], r_wf, g);
+                acc.add(wv, eos.pressure(nb.rho), nb.rho, nb.vel, r_wf, g);
             }
             let (p, u) = acc.finish(model.clamp_wall_pressure);
             *p_w = p;
-            *u_w = u;
+            rec.vel = u;
+            rec.rho = eos.density(p);
+            rec.vol = v_wall;
         });
-    let eos = model.eos;
-    ws.wall_density
-        .par_iter_mut()
-        .zip(ws.wall_pressure.par_iter())
-        .for_each(|(rho, &p)| *rho = eos.density(p));
 }
 
-/// Pass 2: renormalised density gradient of every fluid particle.
-pub fn gradient_pass(model: &Model, s: StateRef<'_>, ws: &mut Workspace) {
+/// Pass 2: renormalised density gradient of every fluid particle, written to `grad_out` and
+/// then into the records.
+pub fn gradient_pass(model: &Model, ws: &mut Workspace, grad_out: &mut [Vec2]) {
     let n = ws.n_fluid;
     let k = model.kernel;
-    let v_wall = model.dx * model.dx;
     let support_sq = k.support_sq();
-    let (all_pos, lists, volume, wall_density) = (
-        &ws.all_pos,
-        &ws.fluid_neighbors,
-        &ws.volume,
-        &ws.wall_density,
-    );
-    ws.grad_rho
+    let (packed, lists) = (&ws.packed, &ws.fluid_neighbors);
+    grad_out
         .par_iter_mut()
         .zip(ws.l_inverted.par_iter_mut())
         .enumerate()
         .for_each(|(i, (grad, used))| {
-            let r_i = s.pos[i];
-            let rho_i = s.rho[i];
+            let me = &packed[i];
+            let (r_i, rho_i) = (me.pos, me.rho);
             let mut a = Mat2::ZERO;
             let mut raw = Vec2::ZERO;
+            // One loop for fluid and wall neighbours: the record layout makes them alike.
             for &j in lists.of(i) {
-                let j = j as usize;
-                let r_ij = r_i - all_pos[j];
+                let nb = &packed[j as usize];
+                let r_ij = r_i - nb.pos;
                 let r2 = r_ij.length_squared();
                 if r2 >= support_sq {
                     continue;
                 }
                 let gw = r_ij * k.derivative_over_r(r2.sqrt());
-                let (v_j, rho_j) = if j < n {
-                    (volume[j], s.rho[j])
-                } else {
-                    (v_wall, wall_density[j - n])
-                };
-                a += renormalisation::matrix_pair(gw, -r_ij, v_j);
-                raw += gw * ((rho_j - rho_i) * v_j);
+                a += renormalisation::matrix_pair(gw, -r_ij, nb.vol);
+                raw += gw * ((nb.rho - rho_i) * nb.vol);
             }
             let (l, inverted) = renormalisation::correction_matrix(a);
             *grad = l * raw;
             *used = inverted;
         });
+    ws.packed[..n]
+        .par_iter_mut()
+        .zip(grad_out.par_iter())
+        .for_each(|(r, g)| r.grad = *g);
 }
 
 /// Pass 3: `Dρ/Dt` and `Du/Dt` of every fluid particle.
-pub fn force_pass(
-    model: &Model,
-    s: StateRef<'_>,
-    ws: &Workspace,
-    drho: &mut [Real],
-    acc: &mut [Vec2],
-) {
+pub fn force_pass(model: &Model, ws: &Workspace, drho: &mut [Real], acc: &mut [Vec2]) {
     let n = ws.n_fluid;
     let k = model.kernel;
     let h = k.h();
     let h2 = h * h;
-    let v_wall = model.dx * model.dx;
     let c0 = model.eos.c0;
     let rho0 = model.eos.rho0;
+    let eos = model.eos;
     let delta_coef = model.delta * h * c0;
     let visc_coef = model.alpha * h * c0 * rho0;
     let no_slip = model.wall_slip == WallSlip::NoSlip;
-    let support_sq = k.support_sq();
     let zones = &model.damping[..];
+    let support_sq = k.support_sq();
+    let packed = &ws.packed;
     drho.par_iter_mut()
         .zip(acc.par_iter_mut())
         .enumerate()
         .for_each(|(i, (drho_i, acc_i))| {
-            let r_i = s.pos[i];
-            let u_i = s.vel[i];
-            let rho_i = s.rho[i];
-            let p_i = ws.pressure[i];
-            let g_i = ws.grad_rho[i];
+            let me = &packed[i];
+            let (r_i, u_i, rho_i, g_i) = (me.pos, me.vel, me.rho, me.grad);
+            let p_i = eos.pressure(rho_i);
             let mut div = 0.0;
             let mut diff = 0.0;
             let mut fp = Vec2::ZERO;
             let mut visc = Vec2::ZERO;
-            for &j in ws.fluid_neighbors.of(i) {
-                let j = j as usize;
-                let r_ij = r_i - ws.all_pos[j];
+            let list = ws.fluid_neighbors.of(i);
+            let split = split_at_walls(list, n);
+            for &j in &list[..split] {
+                let nb = &packed[j as usize];
+                let r_ij = r_i - nb.pos;
                 let r2 = r_ij.length_squared();
                 if r2 >= support_sq {
                     continue;
@@ -306,23 +338,27 @@ pub fn force_pass(
                 let fac = k.derivative_over_r(r2.sqrt());
                 let gw = r_ij * fac;
                 let r_ji = -r_ij;
-                if j < n {
-                    let v_j = ws.volume[j];
-                    let u_j = s.vel[j];
-                    div += continuity::divergence_pair(u_i - u_j, gw, v_j);
-                    let psi = density_diffusion::psi(rho_i, s.rho[j], g_i, ws.grad_rho[j], r_ji);
-                    diff += density_diffusion::diffusion_pair_factored(psi, fac, v_j);
-                    fp += momentum::pressure_pair(p_i, ws.pressure[j], gw, v_j);
-                    visc += gw * (viscosity::pi_ij(u_j - u_i, r_ji, r2, h2) * v_j);
-                } else {
-                    let w = j - n;
-                    // Wall velocity is zero in the continuity term (fixed tank).
-                    div += continuity::divergence_pair(u_i, gw, v_wall);
-                    fp += momentum::pressure_pair(p_i, ws.wall_pressure[w], gw, v_wall);
-                    if no_slip {
-                        let u_w = ws.wall_velocity[w];
-                        visc += gw * (viscosity::pi_ij(u_w - u_i, r_ji, r2, h2) * v_wall);
-                    }
+                let v_j = nb.vol;
+                div += continuity::divergence_pair(u_i - nb.vel, gw, v_j);
+                let psi = density_diffusion::psi(rho_i, nb.rho, g_i, nb.grad, r_ji);
+                diff += density_diffusion::diffusion_pair_factored(psi, fac, v_j);
+                fp += momentum::pressure_pair(p_i, eos.pressure(nb.rho), gw, v_j);
+                visc += gw * (viscosity::pi_ij(nb.vel - u_i, r_ji, r2, h2) * v_j);
+            }
+            for &j in &list[split..] {
+                let nb = &packed[j as usize];
+                let r_ij = r_i - nb.pos;
+                let r2 = r_ij.length_squared();
+                if r2 >= support_sq {
+                    continue;
+                }
+                let gw = r_ij * k.derivative_over_r(r2.sqrt());
+                // Wall velocity is zero in the continuity term (fixed tank); the δ-term runs
+                // over fluid only (SPEC §2).
+                div += continuity::divergence_pair(u_i, gw, nb.vol);
+                fp += momentum::pressure_pair(p_i, eos.pressure(nb.rho), gw, nb.vol);
+                if no_slip {
+                    visc += gw * (viscosity::pi_ij(nb.vel - u_i, -r_ij, r2, h2) * nb.vol);
                 }
             }
             *drho_i = rho_i * div + delta_coef * diff;
@@ -336,23 +372,32 @@ pub fn force_pass(
         });
 }
 
-/// Wall-clock timings of the step stages, accumulated [s].
-#[derive(Debug, Clone, Copy, Default)]
-pub struct StageTimes {
-    /// Cell list, neighbour lists, pressure and volume.
-    pub neighbors: f64,
-    /// Adami wall pass.
-    pub walls: f64,
-    /// `L` matrix and density gradient.
-    pub gradient: f64,
-    /// Continuity, δ-term, momentum.
-    pub forces: f64,
-    /// Predictor, corrector, time step and checks.
-    pub integration: f64,
+/// Full evaluation of the state already in `ws.packed`: neighbour lists, then the three
+/// passes. Writes `drho` and `acc` (whose contents on entry are ignored: `acc` doubles as
+/// scratch for the gradient) and adds the time of each stage to `times`.
+pub fn evaluate_packed(
+    model: &Model,
+    ws: &mut Workspace,
+    drho: &mut [Real],
+    acc: &mut [Vec2],
+    times: &mut StageTimes,
+) {
+    let t0 = Instant::now();
+    ws.update_neighbors(model.kernel.support(), model.skin);
+    let t1 = Instant::now();
+    wall_pass(model, ws);
+    let t2 = Instant::now();
+    gradient_pass(model, ws, acc);
+    let t3 = Instant::now();
+    force_pass(model, ws, drho, acc);
+    let t4 = Instant::now();
+    times.neighbors += (t1 - t0).as_secs_f64();
+    times.walls += (t2 - t1).as_secs_f64();
+    times.gradient += (t3 - t2).as_secs_f64();
+    times.forces += (t4 - t3).as_secs_f64();
 }
 
-/// Full evaluation: neighbour lists, then the three passes. Writes `drho` and `acc` and adds
-/// the time of each stage to `times`.
+/// Packs `s` and evaluates it (see [`evaluate_packed`]).
 pub fn evaluate(
     model: &Model,
     s: StateRef<'_>,
@@ -362,25 +407,7 @@ pub fn evaluate(
     times: &mut StageTimes,
 ) {
     let t0 = Instant::now();
-    ws.update_neighbors(s.pos, model.kernel.support(), model.skin);
-    let eos = model.eos;
-    ws.pressure
-        .par_iter_mut()
-        .zip(ws.volume.par_iter_mut())
-        .enumerate()
-        .for_each(|(i, (p, v))| {
-            *p = eos.pressure(s.rho[i]);
-            *v = s.mass[i] / s.rho[i];
-        });
-    let t1 = Instant::now();
-    wall_pass(model, s, ws);
-    let t2 = Instant::now();
-    gradient_pass(model, s, ws);
-    let t3 = Instant::now();
-    force_pass(model, s, ws, drho, acc);
-    let t4 = Instant::now();
-    times.neighbors += (t1 - t0).as_secs_f64();
-    times.walls += (t2 - t1).as_secs_f64();
-    times.gradient += (t3 - t2).as_secs_f64();
-    times.forces += (t4 - t3).as_secs_f64();
+    ws.pack(s);
+    times.integration += t0.elapsed().as_secs_f64();
+    evaluate_packed(model, ws, drho, acc, times);
 }

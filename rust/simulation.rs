@@ -121,9 +121,6 @@ pub struct Simulation {
     wall_pos: Vec<Vec2>,
     acc: Vec<Vec2>,
     drho: Vec<Real>,
-    half_pos: Vec<Vec2>,
-    half_vel: Vec<Vec2>,
-    half_rho: Vec<Real>,
     ws: Workspace,
     time: Real,
     n_steps: u64,
@@ -456,9 +453,6 @@ impl Simulation {
             wall_pos: init.wall_positions,
             acc: vec![Vec2::ZERO; n],
             drho: vec![0.0; n],
-            half_pos: vec![Vec2::ZERO; n],
-            half_vel: vec![Vec2::ZERO; n],
-            half_rho: vec![0.0; n],
             ws,
             time: 0.0,
             n_steps: 0,
@@ -513,33 +507,29 @@ impl Simulation {
         let ws = &mut self.ws;
         pool.install(|| {
             let t0 = Instant::now();
-            predictor_corrector::advance(
-                0.5 * dt,
-                &self.pos,
-                &self.vel,
-                &self.rho,
-                &self.vel,
-                &self.acc,
-                &self.drho,
-                &mut self.half_pos,
-                &mut self.half_vel,
-                &mut self.half_rho,
-            );
-            times.integration += t0.elapsed().as_secs_f64();
-            let half = StateRef {
-                pos: &self.half_pos,
-                vel: &self.half_vel,
-                rho: &self.half_rho,
+            let state = StateRef {
+                pos: &self.pos,
+                vel: &self.vel,
+                rho: &self.rho,
                 mass: &self.mass,
             };
-            forces::evaluate(model, half, ws, &mut self.drho, &mut self.acc, times);
+            let n = ws.n_fluid;
+            predictor_corrector::predict(
+                0.5 * dt,
+                state,
+                &self.acc,
+                &self.drho,
+                &mut ws.packed[..n],
+            );
+            times.integration += t0.elapsed().as_secs_f64();
+            forces::evaluate_packed(model, ws, &mut self.drho, &mut self.acc, times);
             let t0 = Instant::now();
-            predictor_corrector::advance_in_place(
+            predictor_corrector::correct(
                 dt,
                 &mut self.pos,
                 &mut self.vel,
                 &mut self.rho,
-                &self.half_vel,
+                &ws.packed[..n],
                 &self.acc,
                 &self.drho,
             );
@@ -791,14 +781,12 @@ impl Simulation {
     }
     /// Approximate heap bytes held by the simulation.
     pub fn heap_bytes(&self) -> usize {
-        let n = self.pos.len();
-        let m = self.wall_pos.len();
         let v2 = std::mem::size_of::<Vec2>();
         let r = std::mem::size_of::<Real>();
-        n * (6 * v2 + 6 * r + v2 + r + 1 + 8)
-            + m * (v2 * 3 + 2 * r + 8)
-            + self.ws.fluid_neighbors.heap_bytes()
-            + self.ws.wall_neighbors.heap_bytes()
+        (self.pos.capacity() + self.vel.capacity() + self.acc.capacity() + self.wall_pos.capacity())
+            * v2
+            + (self.rho.capacity() + self.mass.capacity() + self.drho.capacity()) * r
+            + self.ws.heap_bytes()
     }
 }
 

@@ -12,42 +12,29 @@
 //! `Δt`), so state and derivatives are always consistent — which is what makes a restart from
 //! `(r, u, ρ)` alone bitwise identical to an uninterrupted run.
 
+use crate::forces::{Packed, StateRef};
 use crate::math::{Real, Vec2};
 use rayon::prelude::*;
 
-/// `out = base + dt · rate` for each component, fluid particles only.
-#[allow(clippy::too_many_arguments)]
-pub fn advance(
-    dt: Real,
-    pos: &[Vec2],
-    vel: &[Vec2],
-    rho: &[Real],
-    pos_rate: &[Vec2],
-    acc: &[Vec2],
-    drho: &[Real],
-    out_pos: &mut [Vec2],
-    out_vel: &mut [Vec2],
-    out_rho: &mut [Real],
-) {
-    out_pos
-        .par_iter_mut()
-        .zip(out_vel.par_iter_mut())
-        .zip(out_rho.par_iter_mut())
-        .enumerate()
-        .for_each(|(i, ((p, v), r))| {
-            *p = pos[i] + pos_rate[i] * dt;
-            *v = vel[i] + acc[i] * dt;
-            *r = rho[i] + drho[i] * dt;
-        });
+/// Predictor: writes `φ^n + dt_half · F(φ^n)` into the fluid records the next evaluation
+/// reads (position, velocity, density, and the volume `m/ρ` that goes with it).
+pub fn predict(dt_half: Real, s: StateRef<'_>, acc: &[Vec2], drho: &[Real], out: &mut [Packed]) {
+    out.par_iter_mut().enumerate().for_each(|(i, r)| {
+        r.pos = s.pos[i] + s.vel[i] * dt_half;
+        r.vel = s.vel[i] + acc[i] * dt_half;
+        r.rho = s.rho[i] + drho[i] * dt_half;
+        r.vol = s.mass[i] / r.rho;
+    });
 }
 
-/// In-place corrector `φ ← φ + dt · rate`.
-pub fn advance_in_place(
+/// Corrector: `r += dt u^{n+½}`, `u += dt a^{n+½}`, `ρ += dt (Dρ/Dt)^{n+½}`, with the
+/// half-step velocity read from the predicted records.
+pub fn correct(
     dt: Real,
     pos: &mut [Vec2],
     vel: &mut [Vec2],
     rho: &mut [Real],
-    pos_rate: &[Vec2],
+    half: &[Packed],
     acc: &[Vec2],
     drho: &[Real],
 ) {
@@ -56,7 +43,7 @@ pub fn advance_in_place(
         .zip(rho.par_iter_mut())
         .enumerate()
         .for_each(|(i, ((p, v), r))| {
-            *p += pos_rate[i] * dt;
+            *p += half[i].vel * dt;
             *v += acc[i] * dt;
             *r += drho[i] * dt;
         });

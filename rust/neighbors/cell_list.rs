@@ -66,6 +66,11 @@ impl CellList {
         (cx, cy)
     }
 
+    /// Bytes held (capacity).
+    pub fn heap_bytes(&self) -> usize {
+        (self.cell_start.capacity() + self.sorted.capacity() + self.cell_of.capacity()) * 4
+    }
+
     /// Sort `positions` into cells.
     pub fn build(&mut self, positions: &[Vec2]) {
         let n = positions.len();
@@ -149,12 +154,17 @@ impl CellList {
     }
 }
 
-/// Per-particle neighbour lists, rebuilt in place (each list keeps its capacity, so after the
-/// first few steps a rebuild allocates nothing).
+/// Neighbour lists in compressed-row form: the neighbours of query `i` are
+/// `indices[offsets[i]..offsets[i + 1]]`. One allocation for all lists (no per-list header
+/// or capacity slack); rebuilt in place, allocation-free once the buffers have grown.
 #[derive(Debug, Clone, Default)]
 pub struct NeighborLists {
-    lists: Vec<Vec<u32>>,
+    offsets: Vec<u32>,
+    indices: Vec<u32>,
 }
+
+/// Queries per parallel block when filling the lists.
+const BLOCK: usize = 512;
 
 impl NeighborLists {
     /// Rebuild: for each query `i` in `0..n_query` (the first `n_query` entries of `positions`),
@@ -167,16 +177,14 @@ impl NeighborLists {
         radius: Real,
         keep: impl Fn(u32) -> bool + Sync,
     ) {
-        self.lists.resize_with(n_query, Vec::new);
-        self.lists.par_iter_mut().enumerate().for_each(|(i, list)| {
-            list.clear();
-            let p = positions[i];
-            cells.for_each_neighbor(positions, p, radius, |j, _, _| {
-                if j as usize != i && keep(j) {
-                    list.push(j);
-                }
-            });
-        });
+        self.rebuild_with(
+            cells,
+            positions,
+            n_query,
+            |i| positions[i],
+            radius,
+            |i, j| j as usize != i && keep(j),
+        );
     }
 
     /// Rebuild for query points given separately (`queries[k]` against `positions`).
@@ -188,47 +196,101 @@ impl NeighborLists {
         radius: Real,
         keep: impl Fn(u32) -> bool + Sync,
     ) {
-        self.lists.resize_with(queries.len(), Vec::new);
-        self.lists.par_iter_mut().enumerate().for_each(|(k, list)| {
-            list.clear();
-            cells.for_each_neighbor(positions, queries[k], radius, |j, _, _| {
-                if keep(j) {
-                    list.push(j);
-                }
+        self.rebuild_with(
+            cells,
+            positions,
+            queries.len(),
+            |k| queries[k],
+            radius,
+            |_, j| keep(j),
+        );
+    }
+
+    /// General rebuild: query `k` sits at `query(k)`; `keep(k, j)` filters candidates.
+    /// Two passes (count, then fill into disjoint slices), both in parallel over blocks.
+    pub fn rebuild_with(
+        &mut self,
+        cells: &CellList,
+        positions: &[Vec2],
+        n_query: usize,
+        query: impl Fn(usize) -> Vec2 + Sync,
+        radius: Real,
+        keep: impl Fn(usize, u32) -> bool + Sync,
+    ) {
+        self.offsets.resize(n_query + 1, 0);
+        self.offsets[0] = 0;
+        self.offsets[1..]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(k, count)| {
+                let mut c = 0u32;
+                cells.for_each_neighbor(positions, query(k), radius, |j, _, _| {
+                    if keep(k, j) {
+                        c += 1;
+                    }
+                });
+                *count = c;
             });
+        for k in 1..=n_query {
+            self.offsets[k] += self.offsets[k - 1];
+        }
+        let total = self.offsets[n_query] as usize;
+        self.indices.resize(total, 0);
+        // Split `indices` into one disjoint slice per block of queries.
+        let offsets = &self.offsets;
+        let mut blocks: Vec<(usize, &mut [u32])> = Vec::with_capacity(n_query / BLOCK + 1);
+        let mut rest: &mut [u32] = &mut self.indices;
+        let mut start = 0;
+        while start < n_query {
+            let end = (start + BLOCK).min(n_query);
+            let len = (offsets[end] - offsets[start]) as usize;
+            let (head, tail) = rest.split_at_mut(len);
+            blocks.push((start, head));
+            rest = tail;
+            start = end;
+        }
+        blocks.into_par_iter().for_each(|(start, slice)| {
+            let end = (start + BLOCK).min(n_query);
+            let base = offsets[start] as usize;
+            for k in start..end {
+                let mut at = offsets[k] as usize - base;
+                let first = at;
+                cells.for_each_neighbor(positions, query(k), radius, |j, _, _| {
+                    if keep(k, j) {
+                        slice[at] = j;
+                        at += 1;
+                    }
+                });
+                slice[first..at].sort_unstable();
+            }
         });
     }
 
-    /// Sorts every list by particle index (the canonical order the passes rely on).
-    pub fn sort_each(&mut self) {
-        self.lists.par_iter_mut().for_each(|l| l.sort_unstable());
-    }
-
-    /// Neighbours of query `i`.
+    /// Neighbours of query `i`, sorted by particle index — the canonical order every pass
+    /// relies on.
     #[inline]
     pub fn of(&self, i: usize) -> &[u32] {
-        &self.lists[i]
+        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
     }
 
     /// Number of query particles.
     pub fn len(&self) -> usize {
-        self.lists.len()
+        self.offsets.len().saturating_sub(1)
     }
 
     /// True when there are no query particles.
     pub fn is_empty(&self) -> bool {
-        self.lists.is_empty()
+        self.len() == 0
     }
 
     /// Total number of stored pairs.
     pub fn total_pairs(&self) -> usize {
-        self.lists.iter().map(Vec::len).sum()
+        self.indices.len()
     }
 
-    /// Bytes held by the lists (capacity, including headers).
+    /// Bytes held by the lists (capacity).
     pub fn heap_bytes(&self) -> usize {
-        self.lists.capacity() * std::mem::size_of::<Vec<u32>>()
-            + self.lists.iter().map(|l| l.capacity() * 4).sum::<usize>()
+        (self.offsets.capacity() + self.indices.capacity()) * 4
     }
 }
 
@@ -275,7 +337,10 @@ mod tests {
         // Dyadic h and base point: along the x axis the exactly-2h pair is exact in binary.
         let h = 1.0 / 128.0;
         let radius = 2.0 * h;
-        for (k, &angle) in [0.0, 0.3, 1.0, std::f64::consts::FRAC_PI_2, 2.5].iter().enumerate() {
+        for (k, &angle) in [0.0, 0.3, 1.0, std::f64::consts::FRAC_PI_2, 2.5]
+            .iter()
+            .enumerate()
+        {
             let dir = Vec2::new((angle as Real).cos(), (angle as Real).sin());
             let base = Vec2::new(0.25 + 0.0137 * k as Real, 0.25 - 0.0071 * k as Real);
             let pts = vec![

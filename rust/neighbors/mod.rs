@@ -2,8 +2,8 @@
 //! filled by a stable counting sort) and its O(N²) brute-force twin used by the tests.
 //!
 //! Neighbour order is fixed: candidates are visited cell by cell (the 3×3 block, row-major from
-//! the lower left) and inside a cell in increasing particle index; the solver then sorts each
-//! list by index ([`NeighborLists::sort_each`]). Neither order depends on the number of
+//! the lower left) and inside a cell in increasing particle index; [`NeighborLists`] then sorts
+//! each list by index. Neither order depends on the number of
 //! threads, which keeps every per-particle sum bitwise reproducible.
 pub mod brute_force;
 pub mod cell_list;
