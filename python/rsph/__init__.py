@@ -4,11 +4,14 @@ The solver (:class:`Simulation`) advances a 2D weakly compressible δ-SPH model 
 walls; see ``SPEC.md`` for the equations.
 """
 
-# `rsph.run` is the function; the module is reachable as `from rsph.run import ...`.
+# `rsph.run` and `rsph.sweep` are the functions; their modules are reachable as
+# `from rsph.run import ...` and `from rsph.sweep import ...`.
 from . import scenarios
 from ._core import ConfigError, SimulationDiverged, __version__, cluster_labels
 from ._simulation import DampingZone, Simulation
+from .metrics import impact_metrics, measure
 from .run import RunResult, run
+from .sweep import sweep
 
 __all__ = [
     "ConfigError",
@@ -18,6 +21,9 @@ __all__ = [
     "SimulationDiverged",
     "__version__",
     "cluster_labels",
+    "impact_metrics",
+    "measure",
     "run",
     "scenarios",
+    "sweep",
 ]

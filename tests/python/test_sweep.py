@@ -1,0 +1,115 @@
+"""Sweeps: local processes and a Dask cluster give the same summary; finished cases are skipped."""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+from pathlib import Path
+
+import polars as pl
+import pytest
+from polars.testing import assert_frame_equal
+
+import rsph
+from rsph.sweep import FIGURES, SUMMARY_METRICS, cli_sweep, sweep
+
+# Tiny cases: coarse lattice, drops released low so that they hit the pool within t_end.
+TINY = dict(h_plus=0.7, dx=0.02, t_end=0.12)
+VALUES = [1.3, 2.5]
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, pl.DataFrame]:
+    out = tmp_path_factory.mktemp("sweep") / "local"
+    summary = sweep("horizontal", VALUES, out=out, workers=2, **TINY)
+    return out, summary
+
+
+def test_local_sweep_outputs(local_sweep: tuple[Path, pl.DataFrame]) -> None:
+    out, summary = local_sweep
+    assert summary.get_column("value").to_list() == VALUES
+    for name in SUMMARY_METRICS:
+        assert f"{name}_max" in summary.columns and f"t_{name}_max" in summary.columns
+    assert_frame_equal(pl.read_parquet(out / "summary.parquet"), summary)
+    metrics = pl.read_parquet(out / "metrics.parquet")
+    assert set(metrics.get_column("value").unique().to_list()) == set(VALUES)
+    assert (metrics.get_column("status") == "finished").all()
+    assert metrics.get_column("dx").unique().to_list() == [TINY["dx"]]
+    assert (out / FIGURES["horizontal"][1]).stat().st_size > 0
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["s_l_1.30", "s_l_2.50"]
+    # The drops did hit the pool in this short run: the crown phase began.
+    assert metrics.get_column("crown_phase").any()
+
+
+def test_restart_skips_finished_cases(local_sweep: tuple[Path, pl.DataFrame]) -> None:
+    out, summary = local_sweep
+    marks = {p: p.stat().st_mtime_ns for p in out.glob("s_l_*/metrics.parquet")}
+    again = sweep("horizontal", VALUES, out=out, workers=2, **TINY)
+    assert_frame_equal(again, summary)
+    assert {p: p.stat().st_mtime_ns for p in marks} == marks
+
+
+def test_stopped_case_resumes_to_the_same_metrics(
+    local_sweep: tuple[Path, pl.DataFrame], tmp_path: Path
+) -> None:
+    out, summary = local_sweep
+    # A case folder without its metrics.parquet is unfinished: the sweep resumes it.
+    copy = tmp_path / "copy"
+    for case in ("s_l_1.30", "s_l_2.50"):
+        shutil.copytree(out / case, copy / case)
+    (copy / "s_l_1.30" / "metrics.parquet").unlink()
+    again = sweep("horizontal", VALUES, out=copy, workers=1, **TINY)
+    assert_frame_equal(again, summary)
+
+
+def test_dask_cluster_gives_the_same_summary(
+    local_sweep: tuple[Path, pl.DataFrame], tmp_path: Path
+) -> None:
+    distributed = pytest.importorskip(
+        "dask.distributed", reason="dask.distributed not installed (pip install 'rsph[cluster]')"
+    )
+    _, summary = local_sweep
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        on_dask = sweep(
+            "horizontal", VALUES, out=tmp_path / "dask", scheduler=cluster.scheduler_address, **TINY
+        )
+    assert_frame_equal(pl.read_parquet(tmp_path / "dask" / "summary.parquet"), summary)
+    assert_frame_equal(on_dask, summary)
+
+
+def test_cli_sweep(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    args = argparse.Namespace(
+        family="vertical",
+        values="1.3",
+        h_plus=0.7,
+        dx=0.02,
+        t_end=0.05,
+        out=str(tmp_path / "cli"),
+        workers=1,
+        scheduler=None,
+    )
+    assert cli_sweep(args) == 0
+    assert "H_c_plus_max" in capsys.readouterr().out
+    assert (tmp_path / "cli" / "summary.parquet").exists()
+    assert (tmp_path / "cli" / FIGURES["vertical"][1]).exists()
+    bad = argparse.Namespace(**{**vars(args), "values": "1.3,abc"})
+    assert cli_sweep(bad) == 2
+    bad = argparse.Namespace(**{**vars(args), "family": "diagonal"})
+    assert cli_sweep(bad) == 2
+    assert "family" in capsys.readouterr().err
+
+
+def test_rsph_sweep_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from rsph.cli import main
+
+    argv = ["sweep", "vertical", "--values", "1.3", "--h-plus", "0.7", "--dx", "0.02"]
+    argv += ["--t-end", "0.04", "--out", str(tmp_path / "cmd"), "--workers", "1"]
+    assert main(argv) == 0
+    assert "sweep of 1 cases" in capsys.readouterr().out
+    assert pl.read_parquet(tmp_path / "cmd" / "summary.parquet").height == 1
+
+
+def test_sweep_is_exported() -> None:
+    assert rsph.sweep is sweep
