@@ -154,6 +154,7 @@ def plot_run(run_dir: str | os.PathLike[str]) -> list[Path]:
         frame = io.read_snapshot(run_dir / "snapshots" / index[-1]["file"])
         written.append(plot_snapshot(frame, walls, meta, out / f"{case}_final.png"))
     probes_path = run_dir / "probes.parquet"
-    if probes_path.exists():
-        written.append(plot_gauges(pl.read_parquet(probes_path), meta, out / "gauge.png"))
+    probes = pl.read_parquet(probes_path) if probes_path.exists() else pl.DataFrame()
+    if probes.height:
+        written.append(plot_gauges(probes, meta, out / "gauge.png"))
     return written

@@ -30,9 +30,29 @@ from ._progress import Progress
 from ._simulation import Simulation
 from .scenarios import Scenario
 
-__all__ = ["RunResult", "run"]
+__all__ = ["ENERGY_SCHEMA", "PROBE_SCHEMA", "RunResult", "run"]
 
 _EPS = 1e-12
+
+#: ``energies.parquet``: one row per sample [J per metre depth].
+ENERGY_SCHEMA = {
+    "t": pl.Float64,
+    "n_steps": pl.Int64,
+    "kinetic": pl.Float64,
+    "potential": pl.Float64,
+    "compressible": pl.Float64,
+}
+#: ``probes.parquet``, long format: one row per probe and sample; NaN where a probe has no
+#: fluid neighbour.
+PROBE_SCHEMA = {
+    "t": pl.Float64,
+    "probe": pl.Int64,
+    "x": pl.Float64,
+    "y": pl.Float64,
+    "u": pl.Float64,
+    "v": pl.Float64,
+    "p": pl.Float64,
+}
 
 
 @dataclass(frozen=True)
@@ -232,34 +252,12 @@ class _Runner:
 
     def _write_series(self) -> None:
         io.write_parquet(
-            self.dir / "energies.parquet",
-            pl.DataFrame(
-                self.energies,
-                schema={
-                    "t": pl.Float64,
-                    "n_steps": pl.Int64,
-                    "kinetic": pl.Float64,
-                    "potential": pl.Float64,
-                    "compressible": pl.Float64,
-                },
-            ),
+            self.dir / "energies.parquet", pl.DataFrame(self.energies, schema=ENERGY_SCHEMA)
         )
-        if self.sc.probes:
-            io.write_parquet(
-                self.dir / "probes.parquet",
-                pl.DataFrame(
-                    self.probes,
-                    schema={
-                        "t": pl.Float64,
-                        "probe": pl.Int64,
-                        "x": pl.Float64,
-                        "y": pl.Float64,
-                        "u": pl.Float64,
-                        "v": pl.Float64,
-                        "p": pl.Float64,
-                    },
-                ),
-            )
+        # Written even without probes (then empty), so every run folder has the same files.
+        io.write_parquet(
+            self.dir / "probes.parquet", pl.DataFrame(self.probes, schema=PROBE_SCHEMA)
+        )
 
     def _snapshot(self, reason: str) -> None:
         sim = self.sim

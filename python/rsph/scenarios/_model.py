@@ -23,12 +23,14 @@ from .._simulation import DampingZone, Simulation
 
 __all__ = ["DEFAULT_BETA", "Drop", "Scenario", "Tank"]
 
-#: Default damping rate β [1/s] of the wall zones (SPEC §3). Chosen from the measurement in
-#: ``tests/python/test_scenarios.py::test_damping_zone_cuts_acoustic_energy``: a still tank at
-#: dx = 0.02 whose hydrostatic pressure is perturbed by a 2 kPa Gaussian pulse keeps, over
-#: t = 0.1–0.3 s, about 2.3× less compressible energy with β = 100 than without zones, while
-#: β = 100 is still small against the impact time scale (a surface wave entering a zone loses
-#: a factor e per (D/u)·… only near the wall; see docs in run meta).
+#: Default damping rate β [1/s] of the wall zones (SPEC §3), chosen from a measurement
+#: (``tests/python/test_scenarios.py::test_damping_zone_cuts_acoustic_energy``): the 2.0 m x
+#: 1.0 m still tank at dx = 0.02 (c0 = 31.3 m/s) with a 10 kPa Gaussian pressure pulse
+#: (σ = 0.1 m) at (1.0, 0.5); mean kinetic energy over t = 0.1–0.3 s, after the pulse has
+#: crossed the tank ~3 times: β = 0: 0.368 J/m, 20: 0.296, 50: 0.224 (1.6x less),
+#: 100: 0.160 (2.3x), 300: 0.097 (3.8x). β = 100 is the smallest round value that cuts the
+#: acoustic energy more than 2x; a larger β also damps the surface waves (crater rims, run-up)
+#: that reach the walls, which the paper's horizontal case lets come back (t = 0.98 s).
 DEFAULT_BETA = 100.0
 
 # Tolerance for "a length is a whole number of dx" (relative to dx).
