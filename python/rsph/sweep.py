@@ -122,13 +122,18 @@ def summarize(metrics: pl.DataFrame) -> pl.DataFrame:
 
     Columns ``<metric>_max`` and ``t_<metric>_max`` for every name in :data:`SUMMARY_METRICS`
     (nulls are ignored; ``D_c_crater_plus`` is ``D_c⁺`` over the crater phase, up to the time
-    of maximum ``H_c``, SPEC §5).
+    of maximum ``H_c``, SPEC §5), and ``H_s_plus_largest_fall`` with its time: the largest
+    decrease of ``H_s⁺`` from one snapshot to the next (a jet tip breaking off, Fig. 7).
     """
     aggs: list[pl.Expr] = []
     for name in SUMMARY_METRICS:
         col = pl.col(name)
         aggs.append(col.max().alias(f"{name}_max"))
         aggs.append(pl.col("t").filter(col == col.max()).first().alias(f"t_{name}_max"))
+    # Fig. 7's "sudden drop" of H_s⁺: the largest fall between two consecutive snapshots.
+    fall = pl.col("H_s_plus").shift(1) - pl.col("H_s_plus")
+    aggs.append(fall.max().alias("H_s_plus_largest_fall"))
+    aggs.append(pl.col("t").filter(fall == fall.max()).first().alias("t_H_s_plus_largest_fall"))
     return (
         metrics.sort("family", "value", "t")
         .group_by("family", "value", "dx", maintain_order=True)

@@ -1,0 +1,42 @@
+"""examples/analysis.ipynb runs top to bottom on a small run and a tiny sweep."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+import rsph
+from rsph.sweep import sweep
+
+NOTEBOOK = Path(__file__).resolve().parents[2] / "examples" / "analysis.ipynb"
+
+
+def test_analysis_notebook_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    nbformat = pytest.importorskip("nbformat", reason="needs the test extra (nbformat)")
+    nbclient = pytest.importorskip("nbclient", reason="needs the test extra (nbclient)")
+    # A small run: coarse lattice, the pair released low so that a crater forms by t_end.
+    scenario = rsph.scenarios.vertical_pair(1.6, h_plus=0.6, dx=0.02)
+    run_dir = tmp_path / "run"
+    rsph.run(scenario, run_dir, t_end=0.3, threads=1, progress=False, figures=False)
+    sweep_dir = tmp_path / "sweep"
+    sweep("horizontal", [1.3, 2.5], h_plus=0.7, dx=0.02, t_end=0.1, out=sweep_dir, workers=2)
+
+    monkeypatch.setenv("RSPH_RUN_DIR", str(run_dir))
+    monkeypatch.setenv("RSPH_SWEEP_DIR", str(sweep_dir))
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    notebook = nbformat.read(NOTEBOOK, as_version=4)
+    client = nbclient.NotebookClient(
+        notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": tmp_path}}
+    )
+    client.execute(env=dict(os.environ))
+    text = "".join(
+        out.get("text", "")
+        for cell in notebook.cells
+        if cell.cell_type == "code"
+        for out in cell.outputs
+    )
+    assert "vertical-pair-s1.6-h0.6" in text
+    assert "max H_c+" in text
+    assert "largest one-snapshot fall of H_s+" in text
