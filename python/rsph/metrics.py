@@ -142,6 +142,8 @@ def measure(
         ``H_s`` — rising jet. The highest main-body particle with ``|x − axis_x| ≤ 3 dx``:
         ``H_s = max(0, y_top + dx/2 − H)``; 0 before impact and in the crater phase. When the
         jet tip pinches off, the tip is a fragment and ``H_s`` drops to the attached part.
+        While a drop on the axis merges with the pool it belongs to the main body, so until it
+        has sunk ``H_s`` reads the top of that drop (the vertical pair's second drop too).
 
         ``H_s_all`` — the same over all fluid particles (fragments too) in that strip. Before
         impact it is the top of the falling drop on the axis; after a pinch-off it still
