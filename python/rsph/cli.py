@@ -171,7 +171,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from . import scenarios
-    from .run import resume_hint, run
+    from .run import check_run_dir, resume_hint, run
 
     case, values = _overrides(args)
     sc = scenarios.get(case, **values)
@@ -180,6 +180,7 @@ def _cmd_run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     command = ["rsph", *argv]
     if args.out is None:
         command += ["--out", str(out)]
+    check_run_dir(out, args.resume)
     print(f"rsph: {sc.name}, dx = {sc.dx:g} m, t_end = {sc.t_end:g} s -> {out}", file=sys.stderr)
     try:
         result = run(

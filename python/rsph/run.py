@@ -10,12 +10,15 @@ uninterrupted run exactly.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import platform
+import signal
 import sys
+import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -114,6 +117,45 @@ def _same_setup(a: dict[str, Any], b: dict[str, Any]) -> str | None:
         if key not in free and a.get(key) != b.get(key):
             return key
     return None
+
+
+class _InterruptGuard:
+    """Ctrl-C lands only inside ``Simulation.run``: one arriving while outputs are written
+    is held until they are complete, so the saved state and series always agree.
+
+    Only active in the main thread (elsewhere signals cannot be handled and nothing changes).
+    """
+
+    def __init__(self) -> None:
+        self.pending = False
+        self.inside = False
+        self.active = threading.current_thread() is threading.main_thread()
+        self.previous: Any = None
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        if self.inside:
+            raise KeyboardInterrupt
+        self.pending = True
+
+    def __enter__(self) -> _InterruptGuard:
+        if self.active and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self.previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+            self.previous = None
+
+    @contextlib.contextmanager
+    def interruptible(self) -> Iterator[None]:
+        if self.pending:
+            raise KeyboardInterrupt
+        self.inside = True
+        try:
+            yield
+        finally:
+            self.inside = False
 
 
 class _Runner:
@@ -341,25 +383,28 @@ class _Runner:
         due = sorted((t, r) for t, r in outputs.items() if after(t) and t <= self.t_end)
         bar = Progress(t0, self.t_end, sim.n_steps, enabled=self.progress_enabled)
         si = oi = 0
+        guard = _InterruptGuard()
         try:
-            while si < len(samples) or oi < len(due):
-                target = min(
-                    samples[si] if si < len(samples) else math.inf,
-                    due[oi][0] if oi < len(due) else math.inf,
-                )
-                if sim.time < target:
-                    sim.run(target)
-                while si < len(samples) and samples[si] <= sim.time:
-                    si += 1
-                    if si == len(samples) or samples[si] > sim.time:
-                        self._sample()
-                reasons = []
-                while oi < len(due) and due[oi][0] <= sim.time:
-                    reasons.append(due[oi][1])
-                    oi += 1
-                if reasons:
-                    self._snapshot("+".join(dict.fromkeys(reasons)))
-                bar.update(sim.time, sim.n_steps)
+            with guard:
+                while si < len(samples) or oi < len(due):
+                    target = min(
+                        samples[si] if si < len(samples) else math.inf,
+                        due[oi][0] if oi < len(due) else math.inf,
+                    )
+                    if sim.time < target:
+                        with guard.interruptible():
+                            sim.run(target)
+                    while si < len(samples) and samples[si] <= sim.time:
+                        si += 1
+                        if si == len(samples) or samples[si] > sim.time:
+                            self._sample()
+                    reasons = []
+                    while oi < len(due) and due[oi][0] <= sim.time:
+                        reasons.append(due[oi][1])
+                        oi += 1
+                    if reasons:
+                        self._snapshot("+".join(dict.fromkeys(reasons)))
+                    bar.update(sim.time, sim.n_steps)
         except KeyboardInterrupt:
             bar.close()
             self._snapshot("interrupt")
@@ -434,13 +479,7 @@ def run(
     output_every = scenario.output_every if output_every is None else output_every
     scenario = scenario.replace(t_end=t_end, output_every=output_every)
     scenario.validate()
-    if run_dir.exists() and not run_dir.is_dir():
-        raise ConfigError(f"output folder {run_dir} exists and is not a folder")
-    if run_dir.is_dir() and any(run_dir.iterdir()) and not resume:
-        raise ConfigError(
-            f"output folder {run_dir} exists and is not empty; "
-            "pass resume=True (--resume) to continue it, or choose another folder"
-        )
+    check_run_dir(run_dir, resume)
     runner = _Runner(
         scenario, run_dir, float(t_end), float(output_every), threads, progress, resume, command
     )
@@ -450,6 +489,17 @@ def run(
 
         plot_run(run_dir)
     return result
+
+
+def check_run_dir(run_dir: Path, resume: bool) -> None:
+    """Refuse a run folder that is a file, or not empty without ``resume``."""
+    if run_dir.exists() and not run_dir.is_dir():
+        raise ConfigError(f"output folder {run_dir} exists and is not a folder")
+    if run_dir.is_dir() and any(run_dir.iterdir()) and not resume:
+        raise ConfigError(
+            f"output folder {run_dir} exists and is not empty; "
+            "pass resume=True (--resume) to continue it, or choose another folder"
+        )
 
 
 def resume_hint(run_dir: str | os.PathLike[str]) -> str:
