@@ -129,6 +129,10 @@ class Simulation:
             Default: the initial bounding box plus 2h at sides and bottom and the box height
             (≥ 1 m) on top when there are walls, plus its largest extent on every side if not.
         threads: worker threads; None uses all cores. Results do not depend on it.
+        neighbor_skin: Verlet skin of the neighbour lists as a fraction of the support 2h,
+            [0, 1]; lists are rebuilt only when a particle has moved half the skin. Changes
+            speed only: results are bitwise identical for any value.
+        fluid_masses, fluid_densities: exact restart state (see ``rsph.run(..., resume=True)``).
     """
 
     def __init__(
@@ -155,6 +159,7 @@ class Simulation:
         domain: tuple[float, float, float, float] | None = None,
         fluid_masses: ArrayLike | None = None,
         fluid_densities: ArrayLike | None = None,
+        neighbor_skin: float = 0.1,
     ) -> None:
         pos = _array("fluid_positions", fluid_positions, 2, cols=2)
         n = pos.shape[0]
@@ -186,6 +191,7 @@ class Simulation:
                 alpha=alpha,
                 cfl=cfl,
                 cfl_force=cfl_force,
+                neighbor_skin=neighbor_skin,
             ).items()
         }
         g = _pair("gravity", gravity, 2)
@@ -351,6 +357,10 @@ class Simulation:
     def heap_bytes(self) -> int:
         """Approximate bytes held by the solver."""
         return self._core.heap_bytes()
+
+    def neighbor_list_stats(self) -> tuple[int, int]:
+        """``(rebuilds, reuses)`` of the Verlet neighbour lists so far."""
+        return self._core.neighbor_list_stats()
 
     def set_clock(self, time: float, n_steps: int) -> None:
         """Restore time and step count (for restarts from a saved state)."""

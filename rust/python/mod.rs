@@ -80,7 +80,8 @@ impl PySimulation {
     #[pyo3(signature = (
         fluid_positions, wall_positions, *, dx, c0, fluid_velocities=None, fluid_pressure=None,
         rho0, h_factor, gravity, delta, alpha, cfl, cfl_force, wall_slip, clamp_wall_pressure,
-        damping, density_band, domain=None, threads=None, fluid_masses=None, fluid_densities=None
+        damping, density_band, domain=None, threads=None, fluid_masses=None, fluid_densities=None,
+        neighbor_skin=0.1
     ))]
     fn new(
         py: Python<'_>,
@@ -105,6 +106,7 @@ impl PySimulation {
         threads: Option<usize>,
         fluid_masses: Option<PyReadonlyArray1<'_, f64>>,
         fluid_densities: Option<PyReadonlyArray1<'_, f64>>,
+        neighbor_skin: f64,
     ) -> PyResult<Self> {
         let wall_slip = match wall_slip {
             "free" => WallSlip::FreeSlip,
@@ -147,6 +149,7 @@ impl PySimulation {
             density_band,
             domain: domain.map(|d| [d.0, d.1, d.2, d.3]),
             threads,
+            neighbor_skin,
         };
         let inner = py
             .detach(|| Simulation::new(init, params))
@@ -296,6 +299,11 @@ impl PySimulation {
         d.set_item("forces", t.forces)?;
         d.set_item("integration", t.integration)?;
         Ok(d)
+    }
+
+    /// `(rebuilds, reuses)` of the Verlet neighbour lists so far.
+    fn neighbor_list_stats(&self) -> (u64, u64) {
+        self.inner.neighbor_list_stats()
     }
 
     /// Approximate heap bytes held by the solver.
