@@ -119,6 +119,36 @@ def _same_setup(a: dict[str, Any], b: dict[str, Any]) -> str | None:
     return None
 
 
+class _Schedule:
+    """Due sample times and due snapshot times (with their reasons), both sorted."""
+
+    def __init__(self, samples: list[float], outputs: list[tuple[float, str]]) -> None:
+        self.samples, self.outputs = samples, outputs
+        self.si = self.oi = 0
+
+    def done(self) -> bool:
+        return self.si >= len(self.samples) and self.oi >= len(self.outputs)
+
+    def next_time(self) -> float:
+        a = self.samples[self.si] if self.si < len(self.samples) else math.inf
+        b = self.outputs[self.oi][0] if self.oi < len(self.outputs) else math.inf
+        return min(a, b)
+
+    def pop_samples(self, t: float) -> bool:
+        """Drop sample times <= t; True if there were any."""
+        start = self.si
+        while self.si < len(self.samples) and self.samples[self.si] <= t:
+            self.si += 1
+        return self.si > start
+
+    def pop_outputs(self, t: float) -> list[str]:
+        reasons = []
+        while self.oi < len(self.outputs) and self.outputs[self.oi][0] <= t:
+            reasons.append(self.outputs[self.oi][1])
+            self.oi += 1
+        return reasons
+
+
 class _InterruptGuard:
     """Ctrl-C lands only inside ``Simulation.run``: one arriving while outputs are written
     is held until they are complete, so the saved state and series always agree.
@@ -365,6 +395,15 @@ class _Runner:
         self.meta["sessions"] = [*self.sessions_before, session]
         io.write_json(self.dir / "meta.json", self.meta)
 
+    def _serve(self, pending: _Schedule) -> None:
+        """Sample once and snapshot once for everything due at or before the current time."""
+        t = self.sim.time
+        if pending.pop_samples(t):
+            self._sample()
+        reasons = pending.pop_outputs(t)
+        if reasons:
+            self._snapshot("+".join(dict.fromkeys(reasons)))
+
     # -- the loop ------------------------------------------------------------------------------
     def execute(self) -> RunResult:
         sim, sc = self.sim, self.sc
@@ -382,31 +421,21 @@ class _Runner:
         outputs[self.t_end] = "end"
         due = sorted((t, r) for t, r in outputs.items() if after(t) and t <= self.t_end)
         bar = Progress(t0, self.t_end, sim.n_steps, enabled=self.progress_enabled)
-        si = oi = 0
+        pending = _Schedule(samples, due)
         guard = _InterruptGuard()
         try:
             with guard:
-                while si < len(samples) or oi < len(due):
-                    target = min(
-                        samples[si] if si < len(samples) else math.inf,
-                        due[oi][0] if oi < len(due) else math.inf,
-                    )
-                    if sim.time < target:
+                while not pending.done():
+                    if sim.time < pending.next_time():
                         with guard.interruptible():
-                            sim.run(target)
-                    while si < len(samples) and samples[si] <= sim.time:
-                        si += 1
-                        if si == len(samples) or samples[si] > sim.time:
-                            self._sample()
-                    reasons = []
-                    while oi < len(due) and due[oi][0] <= sim.time:
-                        reasons.append(due[oi][1])
-                        oi += 1
-                    if reasons:
-                        self._snapshot("+".join(dict.fromkeys(reasons)))
+                            sim.run(pending.next_time())
+                    self._serve(pending)
                     bar.update(sim.time, sim.n_steps)
         except KeyboardInterrupt:
             bar.close()
+            # Ctrl-C can arrive after the step that reached a due time: serve it first, so
+            # everything up to the saved state is on disk when resume skips past it.
+            self._serve(pending)
             self._snapshot("interrupt")
             self._write_meta("interrupted")
             raise
