@@ -1,7 +1,7 @@
 """Figures in the style of the paper: particles coloured by pressure, tank, damping zones.
 
 :func:`plot_run` draws every figure of a run folder into ``figures/``:
-``<case>_t<time>.png`` for each figure time (the snapshot nearest to it), the last snapshot as
+``<case>_t<time>.png`` for each figure time (the snapshot written for it), the last snapshot as
 ``<case>_final.png``, and ``gauge.png`` (u_x, u_y, p against time at each probe) when the
 case has probes (Fig. 2 for ``single-gauge``).
 """
@@ -144,12 +144,12 @@ def plot_run(run_dir: str | os.PathLike[str]) -> list[Path]:
     out = run_dir / "figures"
     written: list[Path] = []
     if index:
-        times = np.array([e["t"] for e in index])
         for t in meta.get("figure_times", []):
-            k = int(np.argmin(np.abs(times - t)))
-            if abs(times[k] - t) > max(meta.get("output_every", 0.0), 0.0) + 1e-9:
-                continue  # the run stopped before this figure time
-            frame = io.read_snapshot(run_dir / "snapshots" / index[k]["file"])
+            # the snapshot written for figure time t: the first at or after it
+            entry = next((e for e in index if e["t"] >= t), None)
+            if entry is None:
+                continue  # the run ended (or stopped) before t
+            frame = io.read_snapshot(run_dir / "snapshots" / entry["file"])
             written.append(plot_snapshot(frame, walls, meta, out / f"{case}_t{t:.2f}.png"))
         frame = io.read_snapshot(run_dir / "snapshots" / index[-1]["file"])
         written.append(plot_snapshot(frame, walls, meta, out / f"{case}_final.png"))
