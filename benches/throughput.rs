@@ -1,7 +1,8 @@
 //! Throughput of the full step on a single-drop case (tank 2 m × 1 m, drop d = 0.2 m at
 //! (1.0, 1.5)), printed as particle-steps per second. Not a criterion bench: a quick number for
 //! before/after comparisons while optimising. Settings via environment variables:
-//! `RSPH_DX` (0.01), `RSPH_H` (2.0), `RSPH_THREADS` (1,2), `RSPH_STEPS` (100).
+//! `RSPH_DX` (0.01), `RSPH_H` (2.0), `RSPH_THREADS` (1,2), `RSPH_STEPS` (100), `RSPH_SKIN`
+//! (neighbour skin as a fraction of 2h; default 0.1).
 mod common;
 use common::single_drop;
 use rsph::Real;
@@ -15,6 +16,9 @@ fn main() {
     for t in env("RSPH_THREADS", "1,2").split(',') {
         let threads: usize = t.parse().unwrap();
         let mut sim = single_drop(dx, hf, threads);
+        if let Ok(skin) = std::env::var("RSPH_SKIN") {
+            sim = sim.with_neighbor_skin(skin.parse().unwrap());
+        }
         sim.step_n(steps / 5 + 1).unwrap();
         let before = sim.stage_times();
         let t0 = Instant::now();
@@ -22,8 +26,9 @@ fn main() {
         let el = t0.elapsed().as_secs_f64();
         let after = sim.stage_times();
         let n = sim.positions().len() + sim.wall_positions().len();
+        let (rebuilds, reuses) = sim.neighbor_list_stats();
         println!(
-            "dx={dx} h/dx={hf} threads={threads} particles={n} steps={steps}: {:.3} M particle-steps/s \
+            "lists rebuilt {rebuilds}, reused {reuses}; dx={dx} h/dx={hf} threads={threads} particles={n} steps={steps}: {:.3} M particle-steps/s \
              | neighbors {:.3}s walls {:.3}s gradient {:.3}s forces {:.3}s integration {:.3}s | {} B/particle",
             n as f64 * steps as f64 / el / 1e6,
             after.neighbors - before.neighbors,

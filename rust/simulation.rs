@@ -696,6 +696,13 @@ impl Simulation {
         self.n_steps = n_steps;
     }
 
+    /// Changes the neighbour-list skin (a fraction of 2h); results are unaffected, speed is.
+    pub fn with_neighbor_skin(mut self, skin: Real) -> Self {
+        self.params.neighbor_skin = skin;
+        self.model.skin = skin * self.model.kernel.support();
+        self
+    }
+
     /// Parameters in use.
     pub fn params(&self) -> &Params {
         &self.params
