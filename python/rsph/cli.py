@@ -11,6 +11,22 @@
     rsph reproduce [--dx DX] [--out DIR] [--workers N | --scheduler ADDRESS]
     rsph bench [--case single] [--dx 0.005] [--h-factor 2.0] [--steps N] [--threads N] [--json]
 
+A ``--config`` file holds scenario fields (see :class:`rsph.scenarios.Scenario`), optionally
+the case name, a ``[tank]`` table and ``[[drops]]``; ``--set`` and the flags override it::
+
+    case = "single"
+    dx = 0.01
+    alpha = 0.05
+    damping_beta = 50.0
+    [tank]
+    depth = 0.8
+    [[drops]]
+    center = [1.0, 1.4]
+    diameter = 0.2
+
+``--set`` values are read as TOML values (``--set damping_walls='["left", "right"]'``), and
+as bare text when they are not (``--set wall_slip=no-slip``).
+
 Exit status: 0 done, 1 bad configuration or a diverged run, 2 bad usage, 130 interrupted.
 Errors are one line on stderr, without a traceback.
 """

@@ -167,6 +167,7 @@ def test_set_and_config_reach_the_run(tmp_path, capsys):
     config = tmp_path / "case.toml"
     config.write_text(
         'case = "single"\ndx = 0.02\nalpha = 0.05\nfigure_times = []\n[tank]\ndepth = 0.8\n'
+        "[[drops]]\ncenter = [1.0, 1.4]\ndiameter = 0.2\n"
     )
     out = tmp_path / "run"
     argv = [
@@ -192,6 +193,7 @@ def test_set_and_config_reach_the_run(tmp_path, capsys):
     assert meta["parameters"]["delta"] == 0.2
     assert meta["parameters"]["wall_slip"] == "no-slip"
     assert meta["analysis"]["surface_level"] == 0.8
+    assert meta["drops"] == [{"center": [1.0, 1.4], "diameter": 0.2, "velocity": [0.0, 0.0]}]
     assert meta["threads"] == 1
     assert meta["command"] == ["rsph", *argv]
     assert f"run folder {out}" in stdout

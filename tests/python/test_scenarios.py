@@ -120,6 +120,8 @@ def test_overrides_and_round_trip():
     sc = get("vertical", dx=0.005, t_end=0.3, **{"tank.depth": 0.8})
     assert (sc.dx, sc.t_end, sc.tank.depth, sc.tank.width) == (0.005, 0.3, 0.8, 2.0)
     assert Scenario.from_dict(sc.to_dict()) == sc
+    # drops as TOML/JSON would give them
+    assert get("single", drops=[{"center": [1.0, 1.5], "diameter": 0.2}]) == get("single")
     custom = Scenario(tank=Tank(2.0, 1.0), drops=[Drop(center=(1.0, 1.5), diameter=0.2)], dx=0.02)
     assert custom.build(threads=1).n_fluid == 5000 + disc_count(0.1, 0.02)
 

@@ -114,6 +114,13 @@ class Drop:
     diameter: float = 0.2
     velocity: tuple[float, float] = (0.0, 0.0)
 
+    def __post_init__(self) -> None:
+        # Lists from TOML or JSON become tuples, so equal drops compare equal.
+        for name in ("center", "velocity"):
+            value = getattr(self, name)
+            if isinstance(value, list):
+                object.__setattr__(self, name, tuple(value))
+
     @property
     def radius(self) -> float:
         return 0.5 * self.diameter
