@@ -247,7 +247,7 @@ class _Runner:
                 {"center": list(d.center), "diameter": d.diameter, "velocity": list(d.velocity)}
                 for d in self.sc.drops
             ],
-            "probes": [list(p) for p in self.sc.probes],
+            "probes": [list(p) for p in self.sc.probe_points],
             "damping": _analysis(self.sc)["damping"],
             "analysis": _analysis(self.sc),
             "scenario": self.sc.to_dict(),
@@ -314,8 +314,8 @@ class _Runner:
                 "compressible": e["compressible"],
             }
         )
-        if self.sc.probes:
-            pts = np.asarray(self.sc.probes, dtype=np.float64)
+        if self.sc.probe_points:
+            pts = np.asarray(self.sc.probe_points, dtype=np.float64)
             vel, p = sim.probe(pts)
             for k, (x, y) in enumerate(pts):
                 self.probes.append(

@@ -227,3 +227,17 @@ def test_damping_zone_cuts_acoustic_energy():
     damped = acoustic_energy(DEFAULT_BETA)
     assert undamped == pytest.approx(0.368, rel=0.1)  # the pulse is really there
     assert undamped / damped >= 2.0, (undamped, damped)
+
+
+def test_validation_cases_geometry():
+    db = get("dam-break", dx=0.02)
+    assert db.inner_width == pytest.approx(161 * 0.02)  # 5.366 H = 3.2196 m snapped to cells
+    assert db.probe_points[0] == (pytest.approx(3.22), 0.006)
+    assert [y for _, y in db.probe_points] == [0.006, 0.030, 0.060, 0.160, 0.584]
+    assert get("dam-break").probe_points[0][0] == pytest.approx(215 * 0.015)
+    pos, _, press = db.fluid_particles()
+    assert pos[:, 0].max() < 1.2 and pos[:, 1].max() < 0.6
+    assert press.max() == pytest.approx(1000 * 9.81 * (0.6 - 0.01))
+    mm = get("martin-moyce")
+    pos, _, _ = mm.fluid_particles()
+    assert (mm.inner_width, pos[:, 0].max(), pos[:, 1].max()) == (3.0, 0.49, 0.99)

@@ -148,6 +148,8 @@ class Scenario:
         t_end: default end time [s].
         figure_times: times [s] at which a snapshot is written and a figure drawn.
         probes: gauge points ``(x, y)`` [m], sampled every ``sample_every``.
+        wall_probes: heights [m] of pressure sensors on the right wall's face (their x
+            follows the lattice-snapped tank width); sampled after ``probes``.
         output_every: snapshot interval [s].
         sample_every: probe and energy sampling interval [s].
         h_factor: ``h / dx``.
@@ -174,6 +176,7 @@ class Scenario:
     t_end: float = 1.0
     figure_times: tuple[float, ...] = ()
     probes: tuple[tuple[float, float], ...] = ()
+    wall_probes: tuple[float, ...] = ()
     output_every: float = 0.02
     sample_every: float = 0.005
     h_factor: float = 2.0
@@ -195,6 +198,7 @@ class Scenario:
         object.__setattr__(self, "drops", tuple(self.drops))
         object.__setattr__(self, "figure_times", tuple(float(t) for t in self.figure_times))
         object.__setattr__(self, "probes", tuple(tuple(p) for p in self.probes))
+        object.__setattr__(self, "wall_probes", tuple(float(y) for y in self.wall_probes))
         object.__setattr__(self, "damping_walls", tuple(self.damping_walls))
 
     # -- derived quantities --------------------------------------------------------------------
@@ -245,6 +249,11 @@ class Scenario:
         if self.c0 is not None:
             return float(self.c0)
         return 10.0 * max(self.impact_speed, math.sqrt(self.g * max(self.tank.depth, 1e-12)))
+
+    @property
+    def probe_points(self) -> tuple[tuple[float, float], ...]:
+        """Every probe point: ``probes`` then the right-wall sensors at ``(width, y)``."""
+        return self.probes + tuple((self.inner_width, y) for y in self.wall_probes)
 
     @property
     def damping(self) -> tuple[DampingZone, ...]:

@@ -122,25 +122,23 @@ def still_tank() -> Scenario:
 
 
 # Dam break after Buchner (2002) / Marrone et al. (2011): column H = 0.6 m, W = 2H, tank
-# 5.366 H long; sensors on the far wall at the De Courcy (2024) heights (6, 30, 60, 160 mm),
-# probed at the first fluid cell centre off the wall, and at Buchner's P2 (0.584 m).
+# 5.366 H long (snapped to whole cells); sensors on the far wall's face at the De Courcy (2024)
+# heights 6, 30, 60, 160 mm (160 mm is also Buchner's P1) and at Buchner's P2 (0.584 m).
 _DB_H = 0.6
 _DB_L = 5.366 * _DB_H
 
 
 def dam_break() -> Scenario:
-    dx = 0.015
-    x_probe = round(_DB_L / dx) * dx - 0.5 * dx
     return Scenario(
         tank=Tank(
             width=_DB_L, depth=_DB_H, water_width=2 * _DB_H, wall_height=3 * _DB_H, snap=True
         ),
         name="dam-break",
         description="dam break, column 0.6 m x 1.2 m in a 3.22 m tank; far-wall pressures",
-        dx=dx,
+        dx=0.015,  # H/40, as the reference runs in shared/validation-data
         t_end=8.0 * (_DB_H / 9.81) ** 0.5,
         figure_times=(0.4, 0.8, 1.2),
-        probes=tuple((x_probe, y) for y in (0.006, 0.030, 0.060, 0.160, 0.584)),
+        wall_probes=(0.006, 0.030, 0.060, 0.160, 0.584),
         sample_every=0.002,
         c0=10.0 * (2 * 9.81 * _DB_H) ** 0.5,
         damping_walls=(),
