@@ -136,6 +136,11 @@ def test_cli_run_single_writes_every_file(tmp_path, capsys):
         assert img.format == "PNG" and img.size[0] > 500 and img.size[1] > 300
     assert not list(out.rglob(".*.tmp"))  # no temporary file left behind
 
+    # `rsph plot` redraws the figures of the finished run
+    (out / "figures" / "single_final.png").unlink()
+    assert main(["plot", str(out)]) == 0
+    assert capsys.readouterr().out.strip() == str(out / "figures" / "single_final.png")
+
 
 def test_gauge_case_samples_probe_and_draws_its_history(tmp_path):
     sc = rsph.scenarios.get("single-gauge", dx=0.025)
