@@ -2,7 +2,8 @@
 //! (1.0, 1.5)), printed as particle-steps per second. Not a criterion bench: a quick number for
 //! before/after comparisons while optimising. Settings via environment variables:
 //! `RSPH_DX` (0.01), `RSPH_H` (2.0), `RSPH_THREADS` (1,2), `RSPH_STEPS` (100), `RSPH_SKIN`
-//! (neighbour skin as a fraction of 2h; default 0.1).
+//! (neighbour skin as a fraction of 2h; default 0.1), `RSPH_SHUFFLE` (set: shuffle the fluid
+//! order first), `RSPH_REORDER` (storage reordering interval in steps; 0 = never).
 mod common;
 use common::single_drop;
 use rsph::Real;
@@ -19,6 +20,43 @@ fn main() {
         if let Ok(skin) = std::env::var("RSPH_SKIN") {
             sim = sim.with_neighbor_skin(skin.parse().unwrap());
         }
+        if std::env::var("RSPH_SHUFFLE").is_ok() || std::env::var("RSPH_REORDER").is_ok() {
+            // Rebuild with a shuffled fluid order (worst-case memory layout) and/or another
+            // reordering interval, from the same state.
+            let n = sim.positions().len();
+            let mut order: Vec<usize> = (0..n).collect();
+            if std::env::var("RSPH_SHUFFLE").is_ok() {
+                let mut x: u64 = 0x9E3779B97F4A7C15;
+                for i in (1..n).rev() {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    order.swap(i, (x % (i as u64 + 1)) as usize);
+                }
+            }
+            let (p, v, r, m) = (
+                sim.positions(),
+                sim.velocities(),
+                sim.densities(),
+                sim.masses(),
+            );
+            let mut params = sim.params().clone();
+            if let Ok(every) = std::env::var("RSPH_REORDER") {
+                params.reorder_every = every.parse().unwrap();
+            }
+            sim = rsph::Simulation::new(
+                rsph::InitialState {
+                    fluid_positions: order.iter().map(|&i| p[i]).collect(),
+                    wall_positions: sim.wall_positions().to_vec(),
+                    fluid_velocities: order.iter().map(|&i| v[i]).collect(),
+                    fluid_masses: order.iter().map(|&i| m[i]).collect(),
+                    fluid_densities: order.iter().map(|&i| r[i]).collect(),
+                    ..Default::default()
+                },
+                params,
+            )
+            .unwrap();
+        }
         sim.step_n(steps / 5 + 1).unwrap();
         let before = sim.stage_times();
         let t0 = Instant::now();
@@ -27,8 +65,9 @@ fn main() {
         let after = sim.stage_times();
         let n = sim.positions().len() + sim.wall_positions().len();
         let (rebuilds, reuses) = sim.neighbor_list_stats();
+        let reorders = sim.reorders();
         println!(
-            "lists rebuilt {rebuilds}, reused {reuses}; dx={dx} h/dx={hf} threads={threads} particles={n} steps={steps}: {:.3} M particle-steps/s \
+            "lists rebuilt {rebuilds}, reused {reuses}, reorders {reorders}; dx={dx} h/dx={hf} threads={threads} particles={n} steps={steps}: {:.3} M particle-steps/s \
              | neighbors {:.3}s walls {:.3}s gradient {:.3}s forces {:.3}s integration {:.3}s | {} B/particle",
             n as f64 * steps as f64 / el / 1e6,
             after.neighbors - before.neighbors,

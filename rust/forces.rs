@@ -116,6 +116,9 @@ pub struct Workspace {
     wall_neighbors: NeighborLists,
     /// Positions of fluid and walls at the last list build (the cell list sorts these).
     list_pos: Vec<Vec2>,
+    /// Canonical order of neighbours: fluid slot `j` sorts by its particle id, wall `w` by
+    /// `N + w` (so walls come last).
+    sort_key: Vec<u32>,
     built_radius: Real,
     /// Number of list rebuilds (diagnostics).
     pub rebuilds: u64,
@@ -143,10 +146,18 @@ impl Workspace {
             fluid_neighbors: NeighborLists::default(),
             wall_neighbors: NeighborLists::default(),
             list_pos: Vec::new(),
+            sort_key: (0..(n_fluid + m) as u32).collect(),
             built_radius: 0.0,
             rebuilds: 0,
             reuses: 0,
         }
+    }
+
+    /// Sets the particle id of every fluid slot (after a reordering) and invalidates the
+    /// neighbour lists.
+    pub fn set_ids(&mut self, ids: &[u32]) {
+        self.sort_key[..self.n_fluid].copy_from_slice(ids);
+        self.built_radius = 0.0;
     }
 
     /// Fills the fluid records from `s` (position, velocity, density, volume).
@@ -169,7 +180,7 @@ impl Workspace {
     /// Lists hold every pair closer than `radius + skin` (Verlet lists). They stay valid while
     /// no fluid particle has moved more than `skin / 2` since the build (two particles closing
     /// in on each other then still cannot get closer than `radius` unlisted; walls are fixed).
-    /// Each list is sorted by particle index and every pass skips pairs at `r ≥ radius`, so
+    /// Each list is sorted by particle id and every pass skips pairs at `r ≥ radius`, so
     /// the sums run over exactly the pairs within the support in a canonical order: results do
     /// not depend on when the lists were last built — which keeps restarts bitwise exact.
     pub fn update_neighbors(&mut self, radius: Real, skin: Real) {
@@ -194,16 +205,26 @@ impl Workspace {
         self.list_pos.clear();
         self.list_pos.extend(self.packed.iter().map(|p| p.pos));
         self.cells.build(&self.list_pos);
-        self.fluid_neighbors
-            .rebuild(&self.cells, &self.list_pos, n, list_radius, |_| true);
+        let key = &self.sort_key;
+        let pos = &self.list_pos;
+        self.fluid_neighbors.rebuild_with(
+            &self.cells,
+            pos,
+            n,
+            |i| pos[i],
+            list_radius,
+            |i, j| j as usize != i,
+            |j| key[j as usize],
+        );
         let walls = &self.list_pos[n..];
         self.wall_neighbors.rebuild_with(
             &self.cells,
-            &self.list_pos,
+            pos,
             walls.len(),
             |w| walls[w],
             list_radius,
             |_, j| (j as usize) < n,
+            |j| key[j as usize],
         );
         self.built_radius = list_radius;
     }
@@ -214,6 +235,7 @@ impl Workspace {
             + self.list_pos.capacity() * std::mem::size_of::<Vec2>()
             + self.wall_pressure.capacity() * 8
             + self.l_inverted.capacity()
+            + self.sort_key.capacity() * 4
             + self.cells.heap_bytes()
             + self.fluid_neighbors.heap_bytes()
             + self.wall_neighbors.heap_bytes()

@@ -64,6 +64,9 @@ pub struct Params {
     pub domain: Option<[Real; 4]>,
     /// Worker threads (`None`: all cores).
     pub threads: Option<usize>,
+    /// Reorder fluid storage by cell every this many steps (0: never). Speed only: results
+    /// are bitwise identical for any value.
+    pub reorder_every: u64,
     /// Verlet skin of the neighbour lists as a fraction of the support `2h` (0: rebuild the
     /// lists at every evaluation). Results do not depend on it, only speed does.
     pub neighbor_skin: Real,
@@ -88,6 +91,7 @@ impl Default for Params {
             domain: None,
             threads: None,
             neighbor_skin: 0.1,
+            reorder_every: 100,
         }
     }
 }
@@ -128,6 +132,15 @@ pub struct Simulation {
     diverged: Option<Diverged>,
     pool: rayon::ThreadPool,
     stage_times: StageTimes,
+    /// Particle id of each storage slot (ids are the input order).
+    ids: Vec<u32>,
+    /// Storage slot of each particle id.
+    slots: Vec<u32>,
+    reorder_cells: CellList,
+    scratch_vec: Vec<Vec2>,
+    scratch_real: Vec<Real>,
+    scratch_u32: Vec<u32>,
+    reorders: u64,
 }
 
 fn check_finite_vecs(name: &str, v: &[Vec2]) -> Result<(), ConfigError> {
@@ -460,6 +473,17 @@ impl Simulation {
             diverged: None,
             pool,
             stage_times: StageTimes::default(),
+            ids: (0..n as u32).collect(),
+            slots: (0..n as u32).collect(),
+            reorder_cells: CellList::new(
+                Vec2::new(domain[0], domain[1]),
+                Vec2::new(domain[2], domain[3]),
+                2.0 * h,
+            ),
+            scratch_vec: Vec::with_capacity(n),
+            scratch_real: Vec::with_capacity(n),
+            scratch_u32: Vec::with_capacity(n),
+            reorders: 0,
         };
         sim.pool.install(|| {
             // Evaluate the right-hand side at the initial state: fixes the first Δt and makes
@@ -496,6 +520,12 @@ impl Simulation {
     pub fn step(&mut self) -> Result<(), Diverged> {
         if let Some(d) = &self.diverged {
             return Err(d.clone());
+        }
+        let every = self.params.reorder_every;
+        if every > 0 && self.n_steps > 0 && self.n_steps % every == 0 {
+            let t0 = Instant::now();
+            self.reorder_by_cell();
+            self.stage_times.neighbors += t0.elapsed().as_secs_f64();
         }
         let dt = self.dt;
         if !(dt.is_finite() && dt > 0.0) {
@@ -555,7 +585,9 @@ impl Simulation {
         });
         let t0 = Instant::now();
         self.dt = self.compute_dt();
-        if let Some(i) = self.acc.iter().position(|a| !a.is_finite()) {
+        if let Some(i) =
+            (0..self.slots.len()).find(|&id| !self.acc[self.slots[id] as usize].is_finite())
+        {
             return self.fail(
                 i,
                 DivergenceKind::NonFinite {
@@ -565,6 +597,43 @@ impl Simulation {
         }
         self.stage_times.integration += t0.elapsed().as_secs_f64();
         Ok(())
+    }
+
+    /// Reorders fluid storage by cell (a stable counting sort on cells of side 2h), so that
+    /// particles close in space are close in memory. Results do not change: neighbour sums run
+    /// in particle-id order ([`crate::forces`]), and every output is returned in id order.
+    pub fn reorder_by_cell(&mut self) {
+        let cells = &mut self.reorder_cells;
+        let pos = &self.pos;
+        self.pool.install(|| cells.build(pos));
+        let perm = self.reorder_cells.sorted_indices();
+        fn gather<T: Copy>(v: &mut Vec<T>, scratch: &mut Vec<T>, perm: &[u32]) {
+            scratch.clear();
+            scratch.extend(perm.iter().map(|&k| v[k as usize]));
+            std::mem::swap(v, scratch);
+        }
+        gather(&mut self.pos, &mut self.scratch_vec, perm);
+        gather(&mut self.vel, &mut self.scratch_vec, perm);
+        gather(&mut self.acc, &mut self.scratch_vec, perm);
+        gather(&mut self.rho, &mut self.scratch_real, perm);
+        gather(&mut self.mass, &mut self.scratch_real, perm);
+        gather(&mut self.drho, &mut self.scratch_real, perm);
+        gather(&mut self.ids, &mut self.scratch_u32, perm);
+        for (slot, &id) in self.ids.iter().enumerate() {
+            self.slots[id as usize] = slot as u32;
+        }
+        self.ws.set_ids(&self.ids);
+        self.reorders += 1;
+    }
+
+    /// Number of storage reorderings so far.
+    pub fn reorders(&self) -> u64 {
+        self.reorders
+    }
+
+    /// `v` (in storage order) returned in particle-id order.
+    fn in_id_order<T: Copy>(&self, v: &[T]) -> Vec<T> {
+        self.slots.iter().map(|&s| v[s as usize]).collect()
     }
 
     fn fail(&mut self, particle: usize, kind: DivergenceKind) -> Result<(), Diverged> {
@@ -578,12 +647,13 @@ impl Simulation {
         Err(d)
     }
 
-    /// First fluid particle (in index order) that violates a divergence criterion.
+    /// First fluid particle (in id order) that violates a divergence criterion; returns its id.
     fn check_state(&self) -> Option<(usize, DivergenceKind)> {
         let (lo, hi) = self.params.density_band;
         let d = self.domain;
         for i in 0..self.pos.len() {
-            let (p, v, r) = (self.pos[i], self.vel[i], self.rho[i]);
+            let slot = self.slots[i] as usize;
+            let (p, v, r) = (self.pos[slot], self.vel[slot], self.rho[slot]);
             if !p.is_finite() {
                 return Some((i, DivergenceKind::NonFinite { field: "position" }));
             }
@@ -659,13 +729,19 @@ impl Simulation {
                 let mut wsum = 0.0;
                 let mut u = Vec2::ZERO;
                 let mut p = 0.0;
+                // Sum in particle-id order so the value does not depend on storage order.
+                let mut near: Vec<(u32, u32, Real)> = Vec::new();
                 cells.for_each_neighbor(&self.pos, x, k.support(), |j, _, r| {
+                    near.push((self.ids[j as usize], j, r));
+                });
+                near.sort_unstable_by_key(|e| e.0);
+                for &(_, j, r) in &near {
                     let j = j as usize;
                     let wv = k.value(r) * self.mass[j] / self.rho[j];
                     wsum += wv;
                     u += self.vel[j] * wv;
                     p += self.model.eos.pressure(self.rho[j]) * wv;
-                });
+                }
                 if wsum > 0.0 {
                     (u / wsum, p / wsum)
                 } else {
@@ -678,10 +754,10 @@ impl Simulation {
     /// (kinetic, potential, compressible) energies [J per metre depth].
     pub fn energies(&self) -> (Real, Real, Real) {
         energy::energies(
-            &self.pos,
-            &self.vel,
-            &self.rho,
-            &self.mass,
+            &self.in_id_order(&self.pos),
+            &self.in_id_order(&self.vel),
+            &self.in_id_order(&self.rho),
+            &self.in_id_order(&self.mass),
             self.params.gravity,
             self.params.rho0,
             self.params.c0,
@@ -728,35 +804,35 @@ impl Simulation {
         self.model.kernel.h()
     }
     /// Fluid positions.
-    pub fn positions(&self) -> &[Vec2] {
-        &self.pos
+    pub fn positions(&self) -> Vec<Vec2> {
+        self.in_id_order(&self.pos)
     }
     /// Fluid velocities.
-    pub fn velocities(&self) -> &[Vec2] {
-        &self.vel
+    pub fn velocities(&self) -> Vec<Vec2> {
+        self.in_id_order(&self.vel)
     }
     /// Fluid densities.
-    pub fn densities(&self) -> &[Real] {
-        &self.rho
+    pub fn densities(&self) -> Vec<Real> {
+        self.in_id_order(&self.rho)
     }
     /// Fluid masses.
-    pub fn masses(&self) -> &[Real] {
-        &self.mass
+    pub fn masses(&self) -> Vec<Real> {
+        self.in_id_order(&self.mass)
     }
     /// Fluid pressures from the EOS.
     pub fn pressures(&self) -> Vec<Real> {
-        self.rho
+        self.densities()
             .iter()
             .map(|&r| self.model.eos.pressure(r))
             .collect()
     }
     /// Fluid accelerations at the current state.
-    pub fn accelerations(&self) -> &[Vec2] {
-        &self.acc
+    pub fn accelerations(&self) -> Vec<Vec2> {
+        self.in_id_order(&self.acc)
     }
     /// Fluid density rates at the current state.
-    pub fn density_rates(&self) -> &[Real] {
-        &self.drho
+    pub fn density_rates(&self) -> Vec<Real> {
+        self.in_id_order(&self.drho)
     }
     /// Wall positions.
     pub fn wall_positions(&self) -> &[Vec2] {
@@ -767,8 +843,8 @@ impl Simulation {
         &self.ws.wall_pressure
     }
     /// Whether each fluid particle used the inverse `L_i` (false: identity fallback).
-    pub fn renormalised(&self) -> &[bool] {
-        &self.ws.l_inverted
+    pub fn renormalised(&self) -> Vec<bool> {
+        self.in_id_order(&self.ws.l_inverted)
     }
     /// The divergence that stopped the run, if any.
     pub fn divergence(&self) -> Option<&Diverged> {
@@ -793,6 +869,8 @@ impl Simulation {
         (self.pos.capacity() + self.vel.capacity() + self.acc.capacity() + self.wall_pos.capacity())
             * v2
             + (self.rho.capacity() + self.mass.capacity() + self.drho.capacity()) * r
+            + (self.ids.capacity() + self.slots.capacity()) * 4
+            + self.reorder_cells.heap_bytes()
             + self.ws.heap_bytes()
     }
 }

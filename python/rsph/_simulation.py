@@ -132,6 +132,9 @@ class Simulation:
         neighbor_skin: Verlet skin of the neighbour lists as a fraction of the support 2h,
             [0, 1]; lists are rebuilt only when a particle has moved half the skin. Changes
             speed only: results are bitwise identical for any value.
+        reorder_every: reorder particle storage by cell every this many steps (0: never), for
+            memory locality. Speed only: outputs are always in input order and bitwise
+            identical for any value.
         fluid_masses, fluid_densities: exact restart state (see ``rsph.run(..., resume=True)``).
     """
 
@@ -160,6 +163,7 @@ class Simulation:
         fluid_masses: ArrayLike | None = None,
         fluid_densities: ArrayLike | None = None,
         neighbor_skin: float = 0.1,
+        reorder_every: int = 100,
     ) -> None:
         pos = _array("fluid_positions", fluid_positions, 2, cols=2)
         n = pos.shape[0]
@@ -205,6 +209,12 @@ class Simulation:
             raise ConfigError(f"threads: got {threads!r}; must be a positive int or None")
         if threads is not None and threads < 1:
             raise ConfigError(f"threads: got {threads}; must be >= 1 or None for all cores")
+        if (
+            isinstance(reorder_every, bool)
+            or not isinstance(reorder_every, int)
+            or reorder_every < 0
+        ):
+            raise ConfigError(f"reorder_every: got {reorder_every!r}; must be an int >= 0")
         if not isinstance(clamp_wall_pressure, bool):
             raise ConfigError(f"clamp_wall_pressure: got {clamp_wall_pressure!r}; must be a bool")
         zones = list(damping)
@@ -235,6 +245,7 @@ class Simulation:
             threads=threads,
             fluid_masses=mass,
             fluid_densities=dens,
+            reorder_every=reorder_every,
             **scalars,
         )
 

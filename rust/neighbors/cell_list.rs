@@ -66,6 +66,12 @@ impl CellList {
         (cx, cy)
     }
 
+    /// Particle indices ordered by cell (row-major cells, increasing index inside a cell), as
+    /// left by the last [`CellList::build`]: the permutation of a counting sort by cell.
+    pub fn sorted_indices(&self) -> &[u32] {
+        &self.sorted
+    }
+
     /// Bytes held (capacity).
     pub fn heap_bytes(&self) -> usize {
         (self.cell_start.capacity() + self.sorted.capacity() + self.cell_of.capacity()) * 4
@@ -184,6 +190,7 @@ impl NeighborLists {
             |i| positions[i],
             radius,
             |i, j| j as usize != i && keep(j),
+            |j| j,
         );
     }
 
@@ -203,11 +210,13 @@ impl NeighborLists {
             |k| queries[k],
             radius,
             |_, j| keep(j),
+            |j| j,
         );
     }
 
-    /// General rebuild: query `k` sits at `query(k)`; `keep(k, j)` filters candidates.
-    /// Two passes (count, then fill into disjoint slices), both in parallel over blocks.
+    /// General rebuild: query `k` sits at `query(k)`; `keep(k, j)` filters candidates, and
+    /// each list is sorted by `sort_key(j)` (the solver's canonical neighbour order). Two
+    /// passes (count, then fill into disjoint slices), both in parallel over blocks.
     pub fn rebuild_with(
         &mut self,
         cells: &CellList,
@@ -216,6 +225,7 @@ impl NeighborLists {
         query: impl Fn(usize) -> Vec2 + Sync,
         radius: Real,
         keep: impl Fn(usize, u32) -> bool + Sync,
+        sort_key: impl Fn(u32) -> u32 + Sync,
     ) {
         self.offsets.resize(n_query + 1, 0);
         self.offsets[0] = 0;
@@ -261,13 +271,12 @@ impl NeighborLists {
                         at += 1;
                     }
                 });
-                slice[first..at].sort_unstable();
+                slice[first..at].sort_unstable_by_key(|&j| sort_key(j));
             }
         });
     }
 
-    /// Neighbours of query `i`, sorted by particle index — the canonical order every pass
-    /// relies on.
+    /// Neighbours of query `i`, in the order of the rebuild's sort key.
     #[inline]
     pub fn of(&self, i: usize) -> &[u32] {
         &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]

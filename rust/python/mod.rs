@@ -81,7 +81,7 @@ impl PySimulation {
         fluid_positions, wall_positions, *, dx, c0, fluid_velocities=None, fluid_pressure=None,
         rho0, h_factor, gravity, delta, alpha, cfl, cfl_force, wall_slip, clamp_wall_pressure,
         damping, density_band, domain=None, threads=None, fluid_masses=None, fluid_densities=None,
-        neighbor_skin=0.1
+        neighbor_skin=0.1, reorder_every=100
     ))]
     fn new(
         py: Python<'_>,
@@ -107,6 +107,7 @@ impl PySimulation {
         fluid_masses: Option<PyReadonlyArray1<'_, f64>>,
         fluid_densities: Option<PyReadonlyArray1<'_, f64>>,
         neighbor_skin: f64,
+        reorder_every: u64,
     ) -> PyResult<Self> {
         let wall_slip = match wall_slip {
             "free" => WallSlip::FreeSlip,
@@ -150,6 +151,7 @@ impl PySimulation {
             domain: domain.map(|d| [d.0, d.1, d.2, d.3]),
             threads,
             neighbor_skin,
+            reorder_every,
         };
         let inner = py
             .detach(|| Simulation::new(init, params))
@@ -226,23 +228,23 @@ impl PySimulation {
     }
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        vec2_array(py, self.inner.positions())
+        vec2_array(py, &self.inner.positions())
     }
     #[getter]
     fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        vec2_array(py, self.inner.velocities())
+        vec2_array(py, &self.inner.velocities())
     }
     #[getter]
     fn accelerations<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        vec2_array(py, self.inner.accelerations())
+        vec2_array(py, &self.inner.accelerations())
     }
     #[getter]
     fn density<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.inner.densities().to_vec().into_pyarray(py)
+        self.inner.densities().into_pyarray(py)
     }
     #[getter]
     fn density_rate<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.inner.density_rates().to_vec().into_pyarray(py)
+        self.inner.density_rates().into_pyarray(py)
     }
     #[getter]
     fn pressure<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -250,7 +252,7 @@ impl PySimulation {
     }
     #[getter]
     fn mass<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.inner.masses().to_vec().into_pyarray(py)
+        self.inner.masses().into_pyarray(py)
     }
     #[getter]
     fn wall_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
@@ -262,7 +264,7 @@ impl PySimulation {
     }
     #[getter]
     fn renormalised<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        self.inner.renormalised().to_vec().into_pyarray(py)
+        self.inner.renormalised().into_pyarray(py)
     }
 
     /// Probe `(K, 2)` points: `(velocity (K, 2), pressure (K,))`, NaN where no fluid is near.

@@ -77,6 +77,8 @@ pub fn small_impact(dx: Real, threads: usize) -> Simulation {
         dx,
         c0: 20.0,
         threads: Some(threads),
+        // Reorder storage often so the determinism tests cross several reorderings.
+        reorder_every: 13,
         ..Params::default()
     };
     Simulation::new(

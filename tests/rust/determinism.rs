@@ -17,10 +17,10 @@ fn one_and_two_threads_are_bitwise_identical_after_50_steps() {
             .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
             .collect::<Vec<_>>()
     };
-    assert_eq!(bits(a.positions()), bits(b.positions()));
-    assert_eq!(bits(a.velocities()), bits(b.velocities()));
+    assert_eq!(bits(&a.positions()), bits(&b.positions()));
+    assert_eq!(bits(&a.velocities()), bits(&b.velocities()));
     let rb = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    assert_eq!(rb(a.densities()), rb(b.densities()));
+    assert_eq!(rb(&a.densities()), rb(&b.densities()));
     assert_eq!(rb(a.wall_pressure()), rb(b.wall_pressure()));
     // The drop has moved: the comparison is not between two untouched states.
     assert!(a.velocities().iter().any(|v| v.length() > 1.0));
@@ -28,10 +28,11 @@ fn one_and_two_threads_are_bitwise_identical_after_50_steps() {
 
 fn state_bits(s: &rsph::Simulation) -> Vec<u64> {
     let mut out = vec![s.time().to_bits()];
-    for i in 0..s.positions().len() {
-        let (p, v) = (s.positions()[i], s.velocities()[i]);
+    let (pos, vel, rho) = (s.positions(), s.velocities(), s.densities());
+    for i in 0..pos.len() {
+        let (p, v) = (pos[i], vel[i]);
         out.extend([p.x.to_bits(), p.y.to_bits(), v.x.to_bits(), v.y.to_bits()]);
-        out.push(s.densities()[i].to_bits());
+        out.push(rho[i].to_bits());
     }
     out
 }
@@ -44,11 +45,11 @@ fn restart_from_state_is_bitwise_identical_to_uninterrupted_run() {
     let mut first = common::small_impact(dx, 2);
     first.step_n(40).unwrap();
     let init = rsph::InitialState {
-        fluid_positions: first.positions().to_vec(),
+        fluid_positions: first.positions(),
         wall_positions: first.wall_positions().to_vec(),
-        fluid_velocities: first.velocities().to_vec(),
-        fluid_masses: first.masses().to_vec(),
-        fluid_densities: first.densities().to_vec(),
+        fluid_velocities: first.velocities(),
+        fluid_masses: first.masses(),
+        fluid_densities: first.densities(),
         ..Default::default()
     };
     let mut resumed = rsph::Simulation::new(init, first.params().clone()).unwrap();
@@ -59,16 +60,37 @@ fn restart_from_state_is_bitwise_identical_to_uninterrupted_run() {
 }
 
 #[test]
-fn neighbour_skin_changes_speed_not_results() {
+fn neighbour_skin_and_reordering_change_speed_not_results() {
     let dx = 0.01;
     let mut a = common::small_impact(dx, 1);
-    let params = rsph::Params { neighbor_skin: 0.0, ..a.params().clone() };
+    let p = rsph::Params {
+        reorder_every: 7,
+        ..a.params().clone()
+    };
+    a = rsph::Simulation::new(
+        rsph::InitialState {
+            fluid_positions: a.positions(),
+            wall_positions: a.wall_positions().to_vec(),
+            fluid_velocities: a.velocities(),
+            fluid_masses: a.masses(),
+            fluid_densities: a.densities(),
+            ..Default::default()
+        },
+        p,
+    )
+    .unwrap();
+    // b: no skin (lists rebuilt at every evaluation) and no storage reordering; a: both.
+    let params = rsph::Params {
+        neighbor_skin: 0.0,
+        reorder_every: 0,
+        ..a.params().clone()
+    };
     let init = rsph::InitialState {
-        fluid_positions: a.positions().to_vec(),
+        fluid_positions: a.positions(),
         wall_positions: a.wall_positions().to_vec(),
-        fluid_velocities: a.velocities().to_vec(),
-        fluid_masses: a.masses().to_vec(),
-        fluid_densities: a.densities().to_vec(),
+        fluid_velocities: a.velocities(),
+        fluid_masses: a.masses(),
+        fluid_densities: a.densities(),
         ..Default::default()
     };
     let mut b = rsph::Simulation::new(init, params).unwrap();
@@ -76,7 +98,16 @@ fn neighbour_skin_changes_speed_not_results() {
     b.step_n(60).unwrap();
     let (rebuilds_a, reuses_a) = a.neighbor_list_stats();
     let (_, reuses_b) = b.neighbor_list_stats();
-    assert!(reuses_a > 0 && rebuilds_a > 0, "the skin run must both reuse and rebuild lists");
+    assert!(
+        reuses_a > 0 && rebuilds_a > 0,
+        "the skin run must both reuse and rebuild lists"
+    );
     assert_eq!(reuses_b, 0);
+    assert!(
+        a.reorders() >= 8 && b.reorders() == 0,
+        "reorders: {} {}",
+        a.reorders(),
+        b.reorders()
+    );
     assert_eq!(state_bits(&a), state_bits(&b));
 }
