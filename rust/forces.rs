@@ -160,6 +160,15 @@ impl Workspace {
         self.built_radius = 0.0;
     }
 
+    /// The permutation that sorts `pos` by cell (stable counting sort on the solver's grid).
+    /// Uses the workspace's cell list, so the neighbour lists must be rebuilt afterwards
+    /// ([`Workspace::set_ids`] does that).
+    pub fn cell_order(&mut self, pos: &[Vec2]) -> &[u32] {
+        self.cells.build(pos);
+        self.built_radius = 0.0;
+        self.cells.sorted_indices()
+    }
+
     /// Fills the fluid records from `s` (position, velocity, density, volume).
     pub fn pack(&mut self, s: StateRef<'_>) {
         let n = self.n_fluid;

@@ -136,10 +136,6 @@ pub struct Simulation {
     ids: Vec<u32>,
     /// Storage slot of each particle id.
     slots: Vec<u32>,
-    reorder_cells: CellList,
-    scratch_vec: Vec<Vec2>,
-    scratch_real: Vec<Real>,
-    scratch_u32: Vec<u32>,
     reorders: u64,
 }
 
@@ -475,14 +471,6 @@ impl Simulation {
             stage_times: StageTimes::default(),
             ids: (0..n as u32).collect(),
             slots: (0..n as u32).collect(),
-            reorder_cells: CellList::new(
-                Vec2::new(domain[0], domain[1]),
-                Vec2::new(domain[2], domain[3]),
-                2.0 * h,
-            ),
-            scratch_vec: Vec::with_capacity(n),
-            scratch_real: Vec::with_capacity(n),
-            scratch_u32: Vec::with_capacity(n),
             reorders: 0,
         };
         sim.pool.install(|| {
@@ -603,22 +591,21 @@ impl Simulation {
     /// particles close in space are close in memory. Results do not change: neighbour sums run
     /// in particle-id order ([`crate::forces`]), and every output is returned in id order.
     pub fn reorder_by_cell(&mut self) {
-        let cells = &mut self.reorder_cells;
-        let pos = &self.pos;
-        self.pool.install(|| cells.build(pos));
-        let perm = self.reorder_cells.sorted_indices();
-        fn gather<T: Copy>(v: &mut Vec<T>, scratch: &mut Vec<T>, perm: &[u32]) {
-            scratch.clear();
-            scratch.extend(perm.iter().map(|&k| v[k as usize]));
-            std::mem::swap(v, scratch);
+        let (ws, pos) = (&mut self.ws, &self.pos);
+        let perm = self.pool.install(|| ws.cell_order(pos)).to_vec();
+        let perm = &perm[..];
+        // One temporary per array, every `reorder_every` steps: cheaper in memory than keeping
+        // scratch buffers (28 B/particle) for an O(N) copy that is rare.
+        fn gather<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
+            *v = perm.iter().map(|&k| v[k as usize]).collect();
         }
-        gather(&mut self.pos, &mut self.scratch_vec, perm);
-        gather(&mut self.vel, &mut self.scratch_vec, perm);
-        gather(&mut self.acc, &mut self.scratch_vec, perm);
-        gather(&mut self.rho, &mut self.scratch_real, perm);
-        gather(&mut self.mass, &mut self.scratch_real, perm);
-        gather(&mut self.drho, &mut self.scratch_real, perm);
-        gather(&mut self.ids, &mut self.scratch_u32, perm);
+        gather(&mut self.pos, perm);
+        gather(&mut self.vel, perm);
+        gather(&mut self.acc, perm);
+        gather(&mut self.rho, perm);
+        gather(&mut self.mass, perm);
+        gather(&mut self.drho, perm);
+        gather(&mut self.ids, perm);
         for (slot, &id) in self.ids.iter().enumerate() {
             self.slots[id as usize] = slot as u32;
         }
@@ -870,7 +857,6 @@ impl Simulation {
             * v2
             + (self.rho.capacity() + self.mass.capacity() + self.drho.capacity()) * r
             + (self.ids.capacity() + self.slots.capacity()) * 4
-            + self.reorder_cells.heap_bytes()
             + self.ws.heap_bytes()
     }
 }
