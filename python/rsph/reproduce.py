@@ -1,0 +1,152 @@
+"""`rsph reproduce`: run every case and sweep of the paper, then report ours against its claims.
+
+Paper: Zheng, Zhou, Zhang, Chinese J. Comput. Mech. 41(6), 2024 (SPEC §4). The five named
+cases (``single``, ``single-gauge``, ``vertical``, ``horizontal``, ``rhombus``) run into
+``OUT/cases/<name>``, the two sweeps (Figs. 6 and 7, ``s⁺ ∈ {1.3, 1.6, 1.9, 2.2, 2.5}``) into
+``OUT/sweep-vertical`` and ``OUT/sweep-horizontal`` through :func:`rsph.sweep`. Every run
+folder is reused: a finished case is only read, an unfinished one resumes from its last
+snapshot, so a stopped ``reproduce`` started again picks up where it was.
+
+Then ``OUT/report.md`` and ``OUT/report.html`` (the same, figures inline as base64 PNG): per
+paper figure our figure at the paper's times, and one table row per quantitative statement of
+the paper with our value and whether it agrees (:mod:`rsph._paper_statements` says how each
+one is measured and judged).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from . import scenarios
+from ._paper_statements import evaluate, write_report
+from .run import run
+from .sweep import sweep
+
+__all__ = ["PAPER_CASES", "SWEEP_VALUES", "cli_reproduce", "reproduce"]
+
+#: The paper's named cases, in the order of its figures.
+PAPER_CASES = ("single", "single-gauge", "vertical", "horizontal", "rhombus")
+#: Drop spacings of both sweeps (s_h⁺ for Fig. 6, s_l⁺ for Fig. 7), in drop diameters.
+SWEEP_VALUES = (1.3, 1.6, 1.9, 2.2, 2.5)
+
+
+def _finished(run_dir: Path, t_end: float) -> bool:
+    meta = run_dir / "meta.json"
+    if not meta.exists():
+        return False
+    saved = json.loads(meta.read_text())
+    return saved.get("status") == "finished" and abs(float(saved["t_end"]) - t_end) < 1e-12
+
+
+def run_paper_case(name: str, dx: float, t_end: float | None, run_dir: str, threads: int) -> str:
+    """Run (or resume, or just reuse) one named paper case; returns its folder.
+
+    A top-level function so that a Dask worker can run it too.
+    """
+    sc = scenarios.get(name, dx=dx)
+    end = sc.t_end if t_end is None else float(t_end)
+    folder = Path(run_dir)
+    if not _finished(folder, end):
+        run(sc, folder, t_end=end, threads=threads, resume=True, progress=False, figures=True)
+    return str(folder)
+
+
+def _run_cases(
+    dx: float, t_end: float | None, out: Path, workers: int, scheduler: str | None
+) -> dict[str, Path]:
+    folders = {name: (out / "cases" / name).resolve() for name in PAPER_CASES}
+    if scheduler:
+        try:
+            from dask.distributed import Client
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise RuntimeError(
+                "a scheduler address needs dask.distributed: pip install 'rsph[cluster]'"
+            ) from exc
+        with Client(scheduler) as client:
+            futures = [
+                client.submit(run_paper_case, n, dx, t_end, str(f), 1, pure=False)
+                for n, f in folders.items()
+            ]
+            client.gather(futures)
+    else:
+        # One case at a time with all the workers' threads: results do not depend on threads.
+        for name, folder in folders.items():
+            run_paper_case(name, dx, t_end, str(folder), workers)
+    return folders
+
+
+def reproduce(
+    dx: float = 0.02,
+    out: str | Path = "reproduce",
+    workers: int = 2,
+    scheduler: str | None = None,
+    *,
+    _t_end: float | None = None,
+    _sweep_values: Sequence[float] = SWEEP_VALUES,
+) -> Path:
+    """Run every paper case and both sweeps at ``dx``, then write the report.
+
+    Args:
+        dx: lattice spacing [m] (0.005 is the paper-grade resolution, SPEC §4).
+        out: output folder (created; reused on a second call).
+        workers: threads for the named cases, local processes for the sweeps.
+        scheduler: a ``dask.distributed`` scheduler address: cases and sweep cases run there
+            (its workers must see ``out``).
+        _t_end: end time of every run instead of the cases' own (tests only).
+        _sweep_values: the spacings of both sweeps (tests only).
+
+    Returns:
+        The path of ``report.md``.
+    """
+    if not dx > 0:
+        raise ValueError(f"dx: got {dx}; must be > 0")
+    if workers < 1:
+        raise ValueError(f"workers: got {workers}; must be >= 1")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    folders = _run_cases(dx, _t_end, out, workers, scheduler)
+    sweeps: dict[str, Path] = {}
+    for family in ("vertical", "horizontal"):
+        folder = out / f"sweep-{family}"
+        sweep(
+            family,
+            _sweep_values,
+            dx=dx,
+            t_end=_t_end,
+            out=folder,
+            workers=workers,
+            scheduler=scheduler,
+        )
+        sweeps[family] = folder
+    rows = evaluate(folders, sweeps)
+    info: dict[str, Any] = {
+        "dx": dx,
+        "command": " ".join(["rsph", "reproduce", *sys.argv[2:]])
+        if Path(sys.argv[0]).name == "rsph"
+        else None,
+        "wall_time_s": time.perf_counter() - start,
+        "t_end": _t_end,
+    }
+    return write_report(out, folders, sweeps, rows, info)
+
+
+def cli_reproduce(args: argparse.Namespace) -> int:
+    """``rsph reproduce``: run :func:`reproduce` with the parsed arguments."""
+    dx = 0.02 if args.dx is None else float(args.dx)
+    out = Path("reproduce") if args.out is None else Path(args.out)
+    workers = 2 if args.workers is None else int(args.workers)
+    start = time.perf_counter()
+    try:
+        report = reproduce(dx=dx, out=out, workers=workers, scheduler=args.scheduler)
+    except (ValueError, RuntimeError) as exc:
+        print(f"rsph reproduce: {exc}", file=sys.stderr)
+        return 2
+    print(f"reproduce at dx = {dx:g} m in {time.perf_counter() - start:.0f} s -> {report}")
+    return 0
