@@ -25,7 +25,6 @@ def test_analysis_notebook_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
 
     monkeypatch.setenv("RSPH_RUN_DIR", str(run_dir))
     monkeypatch.setenv("RSPH_SWEEP_DIR", str(sweep_dir))
-    monkeypatch.setenv("MPLBACKEND", "Agg")
     notebook = nbformat.read(NOTEBOOK, as_version=4)
     client = nbclient.NotebookClient(
         notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": tmp_path}}
@@ -40,3 +39,11 @@ def test_analysis_notebook_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
     assert "vertical-pair-s1.6-h0.6" in text
     assert "max H_c+" in text
     assert "largest one-snapshot fall of H_s+" in text
+    images = [
+        out
+        for cell in notebook.cells
+        if cell.cell_type == "code"
+        for out in cell.outputs
+        if "image/png" in out.get("data", {})
+    ]
+    assert len(images) >= 3  # metrics, snapshots, sweep figure: all drawn by the inline backend
