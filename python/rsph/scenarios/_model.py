@@ -31,6 +31,11 @@ __all__ = ["DEFAULT_BETA", "Drop", "Scenario", "Tank"]
 #: 100: 0.160 (2.3x), 300: 0.097 (3.8x). β = 100 is the smallest round value that cuts the
 #: acoustic energy more than 2x; a larger β also damps the surface waves (crater rims, run-up)
 #: that reach the walls, which the paper's horizontal case lets come back (t = 0.98 s).
+#: Effect on the impact metrics (``single``, dx = 0.02, to t = 1 s), β = 0 / 100 / 300:
+#: max H_c⁺ 0.686 / 0.676 / 0.674 (all at t = 0.58 s), D_c⁺ there 2.89 in all three, max H_d⁺
+#: 1.00 in all, jet top H_s_all⁺ 0.787 / 0.793 / 0.796 (t = 0.96 s); the kinetic energy left
+#: at t = 1 s falls 33.5 → 26.2 → 25.8 J/m: the zones take energy from the waves near the
+#: walls and leave the crater and jet alone.
 DEFAULT_BETA = 100.0
 
 # Tolerance for "a length is a whole number of dx" (relative to dx).
