@@ -247,3 +247,21 @@ def test_resume_refuses_a_different_scenario(tmp_path, reference):
     assert str(err.value) == (
         f"cannot resume {out}: it was run with a different 'alpha' (0.02 there, 0.05 now)"
     )
+
+
+def test_vtu_opens_in_meshio(tmp_path):
+    """A third-party VTK reader opens our VTU (skipped where meshio is not installed)."""
+    meshio = pytest.importorskip("meshio")
+    rsph.run(
+        rsph.scenarios.get("single", dx=0.02),
+        tmp_path / "r",
+        t_end=0.005,
+        threads=1,
+        progress=False,
+        figures=False,
+    )
+    mesh = meshio.read(tmp_path / "r" / "vtk" / "000001.vtu")
+    frame = pl.read_parquet(tmp_path / "r" / "snapshots" / "000001.parquet")
+    np.testing.assert_array_equal(mesh.points[:, :2], frame.select("x", "y").to_numpy())
+    np.testing.assert_array_equal(mesh.point_data["p"].ravel(), frame["p"].to_numpy())
+    assert mesh.cells_dict["vertex"].shape == (frame.height, 1)
