@@ -8,17 +8,19 @@ Environment:
 
 * ``RSPH_VALIDATION_FULL=1`` runs the finer resolutions too (minutes to hours; on demand).
 * ``RSPH_VALIDATION_DIR=/some/dir`` keeps the run folders there and reuses finished ones
-  (default: a fresh temporary folder per session).
+  (default: a temporary folder, removed at the end of the session).
 * ``RSPH_VALIDATION_DATA`` overrides where the reference CSVs are
   (default: ``shared/validation-data`` next to the repository, or inside it).
 """
 
 from __future__ import annotations
 
+import atexit
 import functools
 import json
 import math
 import os
+import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -75,7 +77,9 @@ def _runs_root() -> Path:
         root = Path(given)
         root.mkdir(parents=True, exist_ok=True)
         return root
-    return Path(tempfile.mkdtemp(prefix="rsph-validation-"))
+    root = Path(tempfile.mkdtemp(prefix="rsph-validation-"))
+    atexit.register(shutil.rmtree, root, ignore_errors=True)
+    return root
 
 
 @functools.cache
