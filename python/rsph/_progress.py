@@ -1,4 +1,7 @@
-"""A small progress bar on stderr: simulated time, steps per second, ETA."""
+"""A small progress bar on stderr: simulated time, steps per second, ETA.
+
+On a terminal it redraws one line; into a file or pipe it writes a plain line every 10 s.
+"""
 
 from __future__ import annotations
 
@@ -26,13 +29,16 @@ class Progress:
         steps_start: int,
         enabled: bool = True,
         stream: TextIO | None = None,
-        interval: float = 0.5,
+        interval: float | None = None,
         width: int = 24,
     ) -> None:
         self.t_start, self.t_end, self.steps_start = t_start, t_end, steps_start
         self.enabled = enabled
         self.stream = stream if stream is not None else sys.stderr
-        self.interval, self.width = interval, width
+        isatty = getattr(self.stream, "isatty", None)
+        self.tty = bool(isatty and isatty())
+        self.interval = interval if interval is not None else (0.5 if self.tty else 10.0)
+        self.width = width
         self.wall_start = time.perf_counter()
         self._last = -1e30
         self._drawn = False
@@ -52,12 +58,15 @@ class Progress:
         sim_rate = (t - self.t_start) / elapsed
         eta = (self.t_end - t) / sim_rate if sim_rate > 0 else float("inf")
         line = (
-            f"\r[{'#' * filled}{'.' * (self.width - filled)}] t = {t:.3f}/{self.t_end:.3f} s"
+            f"[{'#' * filled}{'.' * (self.width - filled)}] t = {t:.3f}/{self.t_end:.3f} s"
             f"  {n_steps} steps  {rate:,.0f} steps/s  ETA {_clock(max(eta, 0.0))}"
         )
-        self.stream.write(line + "  ")
+        if self.tty:
+            self.stream.write("\r" + line + "  ")
+            self._drawn = True
+        else:
+            self.stream.write(line + "\n")
         self.stream.flush()
-        self._drawn = True
 
     def close(self) -> None:
         if self.enabled and self._drawn:

@@ -204,3 +204,28 @@ def test_installed_entry_point_runs(tmp_path):
         [sys.executable, "-m", "rsph.cli", "list"], capture_output=True, text=True, check=False
     )
     assert proc.returncode == 0 and "martin-moyce" in proc.stdout
+
+
+def test_progress_bar_shows_time_rate_and_eta():
+    import io
+
+    from rsph._progress import Progress
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    term = Terminal()
+    bar = Progress(0.0, 1.0, 0, stream=term)
+    bar.update(0.5, 100, force=True)
+    bar.close()
+    text = term.getvalue()
+    assert text.startswith("\r[############............] t = 0.500/1.000 s  100 steps  ")
+    assert "steps/s  ETA " in text and text.endswith("\n")
+    log = io.StringIO()  # not a terminal: plain lines, no carriage returns
+    bar = Progress(0.0, 1.0, 0, stream=log)
+    bar.update(0.25, 10, force=True)
+    assert "\r" not in log.getvalue() and log.getvalue().count("\n") == 1
+    silent = io.StringIO()
+    Progress(0.0, 1.0, 0, enabled=False, stream=silent).update(0.5, 1, force=True)
+    assert silent.getvalue() == ""
