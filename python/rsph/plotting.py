@@ -112,13 +112,12 @@ _ZONE_STYLE: dict[str, Any] = dict(
 def plot_gauges(probes: pl.DataFrame, meta: dict[str, Any], path: str | os.PathLike[str]) -> Path:
     """u_x, u_y and p against time at every probe (the paper's Fig. 2 for one gauge)."""
     fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.0), sharex=True, layout="constrained")
-    for k, group in probes.group_by("probe", maintain_order=True):
+    for _, group in probes.group_by("probe", maintain_order=True):
         g = group.sort("t")
         label = f"({g['x'][0]:g}, {g['y'][0]:g})"
         axes[0].plot(g["t"], g["u"], lw=1, label=label)
         axes[1].plot(g["t"], g["v"], lw=1, label=label)
         axes[2].plot(g["t"], g["p"], lw=1, label=label)
-        del k
     axes[0].set_ylabel("u_x [m/s]")
     axes[1].set_ylabel("u_y [m/s]")
     axes[2].set_ylabel("p [Pa]")

@@ -15,7 +15,6 @@ import math
 import os
 import platform
 import signal
-import sys
 import threading
 import time
 from collections.abc import Iterator, Sequence
@@ -541,7 +540,3 @@ def resume_hint(run_dir: str | os.PathLike[str]) -> str:
         args = [a for a in cmd if a != "--resume"]
         return " ".join([*args, "--resume"])
     return f"rsph.run(scenario, {os.fspath(run_dir)!r}, resume=True)"
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit("use the rsph command line: rsph run CASE")
