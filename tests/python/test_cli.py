@@ -4,6 +4,7 @@ with one clear line on stderr (no traceback) and a non-zero exit status."""
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -199,11 +200,15 @@ def test_set_and_config_reach_the_run(tmp_path, capsys):
     assert f"run folder {out}" in stdout
 
 
-def test_installed_entry_point_runs(tmp_path):
-    proc = subprocess.run(
-        [sys.executable, "-m", "rsph.cli", "list"], capture_output=True, text=True, check=False
-    )
+def test_installed_entry_point_runs():
+    """The console script from pyproject ([project.scripts] rsph = "rsph.cli:main")."""
+    exe = shutil.which("rsph")
+    if exe is None:
+        pytest.skip("the rsph console script is not on PATH (package not installed)")
+    proc = subprocess.run([exe, "list"], capture_output=True, text=True, check=False)
     assert proc.returncode == 0 and "martin-moyce" in proc.stdout
+    proc = subprocess.run([exe, "run", "nope"], capture_output=True, text=True, check=False)
+    assert proc.returncode == 1 and proc.stderr.count("\n") == 1 and proc.stdout == ""
 
 
 def test_progress_bar_shows_time_rate_and_eta():
