@@ -25,6 +25,7 @@ import numpy as np
 import polars as pl
 
 from . import io
+from ._core import cluster_labels
 from .metrics import impact_metrics, measure
 
 __all__ = ["Statement", "evaluate", "write_report"]
@@ -110,6 +111,37 @@ def _surface_profile(frame: pl.DataFrame, dx: float) -> pl.DataFrame:
         .with_columns(((pl.col("col") + 0.5) * dx).alias("x"))
         .sort("x")
     )
+
+
+def _crests(frame: pl.DataFrame, dx: float, level: float) -> tuple[float | None, float | None]:
+    """Inner and outer of the two highest crests of the main body's surface left of x = 1.
+
+    The surface is the top of each dx-wide column (outside the 0.1 m damping zone and the
+    jet strip); a crest is a column at least as high as the two on either side and more than
+    3 dx above ``level``; crests closer than 0.08 m are one crest (its highest column).
+    """
+    pos = np.ascontiguousarray(frame.select("x", "y").to_numpy(), dtype=np.float64)
+    labels = cluster_labels(pos, 1.5 * dx).astype(np.int64)
+    main = frame.filter(pl.Series(labels == np.bincount(labels).argmax()))
+    part = main.filter((pl.col("x") > 0.1) & (pl.col("x") < 1.0 - 3 * dx))
+    profile = _surface_profile(part, dx)
+    x, top = profile["x"].to_numpy(), profile["top"].to_numpy()
+    peaks = [
+        i
+        for i in range(len(x))
+        if top[i] > level + 3 * dx and top[i] >= top[max(0, i - 2) : i + 3].max()
+    ]
+    merged: list[int] = []
+    for i in peaks:
+        if merged and x[i] - x[merged[-1]] < 0.08:
+            if top[i] > top[merged[-1]]:
+                merged[-1] = i
+        else:
+            merged.append(i)
+    if len(merged) < 2:
+        return None, None
+    two = sorted(sorted(merged, key=lambda i: -top[i])[:2], key=lambda i: x[i])
+    return float(x[two[1]]), float(x[two[0]])
 
 
 # -- per case -----------------------------------------------------------------------------------
@@ -204,29 +236,28 @@ def _vertical(folder: Path, single: Path) -> list[Statement]:
     if frame is None:
         rows.append(_check("Fig. 3", "vertical", "edges at t = 0.54 s", "", "–", None, ""))
     else:
-        left = frame.filter(pl.col("x") < 1.0 - 3 * dx)
-        crest = float(left.sort("y", descending=True)["x"][0]) if left.height else None
+        inner, outer = _crests(frame, dx, level)
         rows.append(
             _near(
                 "Fig. 3",
                 "vertical",
-                "t = 0.54 s: second-drop splash near x = 0.75 m",
-                "x of the highest liquid left of the axis at t = 0.54 s [m]",
-                crest,
+                "t = 0.54 s: second-drop edge (splash) near x = 0.75 m",
+                "x of the inner of the two highest surface crests left of the axis at "
+                "t = 0.54 s [m]",
+                inner,
                 0.75,
                 0.1,
                 " m",
             )
         )
-        profile = _surface_profile(left, dx).filter(pl.col("top") > level + 1.5 * dx)
-        edge = float(profile["x"].min()) if profile.height else None
         rows.append(
             _near(
                 "Fig. 3",
                 "vertical",
                 "t = 0.54 s: first-drop edge near x = 0.375 m (no splash)",
-                "left-most x where the surface stands > 1.5 dx above H at t = 0.54 s [m]",
-                edge,
+                "x of the outer of the two highest surface crests left of the axis at "
+                "t = 0.54 s [m]",
+                outer,
                 0.375,
                 0.1,
                 " m",
