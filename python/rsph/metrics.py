@@ -329,7 +329,7 @@ def impact_metrics(
     for path in _snapshot_files(run_dir):
         lazy = pl.scan_parquet(path)
         names = lazy.collect_schema().names()
-        columns = [c for c in ("t", "x", "y", "m", "rho") if c in names]
+        columns = [c for c in ("t", "x", "y", "v", "m", "rho") if c in names]
         frame = lazy.select(columns).collect()
         t = float(frame.get_column("t")[0]) if frame.height else math.nan
         rows.append({"t": t, **measure(frame, damping=damping, **params)})

@@ -302,6 +302,22 @@ def test_impact_metrics_over_a_synthetic_run(tmp_path: Path) -> None:
     )
 
 
+def test_impact_metrics_read_the_velocity_of_a_sinking_drop(tmp_path: Path) -> None:
+    # Just after impact the off-axis top is the drop, still moving down: no crown yet.
+    drop = drop_points(AXIS + 0.2, H + D / 2 - DX)  # touching the pool, off the axis
+    falling = np.vstack([pool(), drop])
+    write_run(tmp_path / "run", [(0.0, np.vstack([pool(), drop + np.array([0.0, 0.3])])), (0.1, falling)])
+    path = tmp_path / "run" / "snapshots" / "000001.parquet"
+    sinking = pl.read_parquet(path).with_columns(
+        v=pl.when(pl.col("y") > H).then(-2.0).otherwise(0.0)
+    )
+    sinking.write_parquet(path)
+    series = impact_metrics(tmp_path / "run")
+    assert series.get_column("H_d_v").to_list()[1] == -2.0
+    assert series.get_column("crown_phase").to_list() == [False, False]
+    assert series.get_column("H_d_frame")[1] == pytest.approx(D - DX, abs=DX)
+
+
 def test_crown_phase_needs_a_real_crown() -> None:
     # Off-axis noise of one dx after impact is no crown: the phase does not end on it.
     series = pl.DataFrame(
