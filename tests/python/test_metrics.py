@@ -305,8 +305,8 @@ def test_impact_metrics_over_a_synthetic_run(tmp_path: Path) -> None:
 def test_impact_metrics_read_the_velocity_of_a_sinking_drop(tmp_path: Path) -> None:
     # Just after impact the off-axis top is the drop, still moving down: no crown yet.
     drop = drop_points(AXIS + 0.2, H + D / 2 - DX)  # touching the pool, off the axis
-    falling = np.vstack([pool(), drop])
-    write_run(tmp_path / "run", [(0.0, np.vstack([pool(), drop + np.array([0.0, 0.3])])), (0.1, falling)])
+    before = np.vstack([pool(), drop + np.array([0.0, 0.3])])
+    write_run(tmp_path / "run", [(0.0, before), (0.1, np.vstack([pool(), drop]))])
     path = tmp_path / "run" / "snapshots" / "000001.parquet"
     sinking = pl.read_parquet(path).with_columns(
         v=pl.when(pl.col("y") > H).then(-2.0).otherwise(0.0)
