@@ -552,9 +552,13 @@ def write_report(
     info: dict[str, Any],
 ) -> Path:
     """``out/report.md`` (figures linked) and ``out/report.html`` (figures inline)."""
-    run_wall = 0.0
-    for folder in folders.values():
-        run_wall += float(io.read_meta(folder).get("wall_time_s") or 0.0)
+    run_wall = sum(float(io.read_meta(f).get("wall_time_s") or 0.0) for f in folders.values())
+    sweep_wall = sum(
+        float(io.read_meta(case).get("wall_time_s") or 0.0)
+        for folder in sweeps.values()
+        for case in sorted(folder.iterdir())
+        if (case / "meta.json").exists()
+    )
     command = info.get("command") or f"rsph.reproduce.reproduce(dx={info['dx']:g})"
     agreed = sum(r.verdict == "agreed" for r in rows)
     disagreed = sum(r.verdict == "disagreed" for r in rows)
@@ -562,8 +566,9 @@ def write_report(
         f"# rsph reproduce — Zheng, Zhou & Zhang (2024) at dx = {info['dx']:g} m",
         "",
         f"Command: `{command}`  ",
-        f"Wall time of this call: {info['wall_time_s']:.0f} s; the five named cases' runs "
-        f"took {run_wall:.0f} s in all (their own sessions).  ",
+        f"Wall time of this call: {info['wall_time_s']:.0f} s. Solver wall time recorded in the "
+        f"run folders (all sessions): named cases {run_wall:.0f} s, sweep cases "
+        f"{sweep_wall:.0f} s.  ",
     ]
     if info.get("t_end") is not None:
         lines.append(f"**Every run stopped at t = {info['t_end']:g} s (a test configuration).**  ")
