@@ -38,6 +38,8 @@ __all__ = [
     "AXIS_STRIP_JET",
     "CAVITY_GAP",
     "CROWN_END_FRACTION",
+    "CROWN_MIN_PEAK",
+    "CROWN_REBOUND_MARGIN",
     "LINK_DISTANCE",
     "SURFACE_ROW_HALF_WIDTH",
     "crown_phase",
@@ -59,6 +61,8 @@ SURFACE_ROW_HALF_WIDTH = 0.75
 CROWN_END_FRACTION = 0.5
 #: ... provided that peak reached at least this many dx (a crown, not surface noise).
 CROWN_MIN_PEAK = 3.0
+#: ... or when off-axis liquid rises again this many dx below the peak, after sinking.
+CROWN_REBOUND_MARGIN = 2.0
 
 _TOL = 1e-9
 
@@ -261,21 +265,34 @@ def crown_phase(dx: float) -> pl.Expr:
       drop is wider than the ±3 dx jet strip). The crown phase starts at the first snapshot
       from impact on whose highest off-axis particle is not moving down (``H_d_v ≥ 0``;
       a missing velocity counts as not moving down).
-    * **End.** The crown has fallen back at the first later snapshot where the single-frame
-      ``H_d`` is below :data:`CROWN_END_FRACTION` (½) of its running maximum since the start,
-      once that maximum has reached :data:`CROWN_MIN_PEAK` (3 dx, a crown rather than surface
-      noise). Snapshots from then on are outside the phase, even if off-axis liquid rises again
-      (jet flanks, waves coming back from the walls).
+    * **End.** The crown has fallen back at the first later snapshot where either
+
+      - the single-frame ``H_d`` is below :data:`CROWN_END_FRACTION` (½) of its running
+        maximum since the start, once that maximum has reached :data:`CROWN_MIN_PEAK` (3 dx,
+        a crown rather than surface noise), or
+      - the highest off-axis particle rises (``H_d_v > 0``) where at the snapshot before it
+        sank (``H_d_v < 0``), with ``H_d`` more than :data:`CROWN_REBOUND_MARGIN` (2 dx) below
+        that running maximum: the crown had passed its peak and was falling, and what rises
+        now is other liquid (jet flanks, the cavity's rim coming back from the walls). A tip
+        breaking off a crown that is still rising makes ``H_d`` dip but keeps ``H_d_v > 0``,
+        so it does not end the phase.
+
+      Snapshots from then on are outside the phase, whatever rises later.
 
     The frame needs columns ``n_main``, ``H_d`` (single-frame) and ``H_d_v``.
     """
     impacted = (pl.col("n_main") > pl.col("n_main").first()).cum_max()
-    started = (impacted & (pl.col("H_d_v").fill_null(0.0) >= 0.0)).cum_max()
+    velocity = pl.col("H_d_v").fill_null(0.0)
+    started = (impacted & (velocity >= 0.0)).cum_max()
     peak = pl.when(started).then(pl.col("H_d")).otherwise(0.0).cum_max()
-    fallen = (
-        started & (peak >= CROWN_MIN_PEAK * dx) & (pl.col("H_d") < CROWN_END_FRACTION * peak)
-    ).cum_max()
-    return started & ~fallen
+    fell_below_half = (peak >= CROWN_MIN_PEAK * dx) & (pl.col("H_d") < CROWN_END_FRACTION * peak)
+    rises_again = (
+        (velocity > 0.0)
+        & (velocity.shift(1, fill_value=0.0) < 0.0)
+        & (pl.col("H_d") < peak - CROWN_REBOUND_MARGIN * dx)
+    )
+    fallen = started & started.shift(1, fill_value=False) & (fell_below_half | rises_again)
+    return started & ~fallen.cum_max()
 
 
 def _snapshot_files(run_dir: Path) -> list[Path]:

@@ -344,6 +344,20 @@ def test_crown_phase_starts_when_the_drop_has_sunk() -> None:
     assert phase == [False, False, False, True, True, False]
 
 
+def test_crown_phase_ends_when_other_liquid_rises_after_the_fall() -> None:
+    # Crown rises (a tip breaks off at index 3: a dip while still rising), peaks, falls, then
+    # a jet flank rises from below the peak: the phase ends there, before the flank tops it.
+    series = pl.DataFrame(
+        {
+            "n_main": [10, 12, 12, 12, 12, 12, 12, 12, 12, 12],
+            "H_d": [0.0, 0.05, 0.10, 0.08, 0.15, 0.14, 0.12, 0.11, 0.12, 0.2],
+            "H_d_v": [0.0, 1.0, 1.0, 0.8, 0.1, -0.5, -0.5, -0.2, 1.0, 1.0],
+        }
+    )
+    phase = series.select(crown_phase(DX)).to_series().to_list()
+    assert phase == [False, True, True, True, True, True, True, True, False, False]
+
+
 def test_splash_velocity_of_the_highest_particle() -> None:
     pts = crown(0.15)
     f = frame(pts).with_columns(v=pl.col("y") - H)  # top particle moves at y - H
