@@ -37,8 +37,9 @@ def test_local_sweep_outputs(local_sweep: tuple[Path, pl.DataFrame]) -> None:
     assert metrics.get_column("dx").unique().to_list() == [TINY["dx"]]
     assert (out / FIGURES["horizontal"][1]).stat().st_size > 0
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["s_l_1.30", "s_l_2.50"]
-    # The drops did hit the pool in this short run: the crown phase began.
-    assert metrics.get_column("crown_phase").any()
+    # The drops did hit the pool in this short run: they joined the main body.
+    impact = metrics.group_by("value").agg(pl.col("n_main").max() > pl.col("n_main").min())
+    assert impact.get_column("n_main").all()
 
 
 def test_restart_skips_finished_cases(local_sweep: tuple[Path, pl.DataFrame]) -> None:
