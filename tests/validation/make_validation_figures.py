@@ -39,11 +39,12 @@ from _validation import (
 import rsph
 
 OUT = Path(__file__).resolve().parents[2] / "docs" / "figures"
-DAM_BREAK_N = (20, 40)  # H/dx
+DAM_BREAK_N = (20, 40, 80)  # H/dx
 MARTIN_MOYCE_N = (20, 40)  # a/dx
 STILL_TANK_DX = 0.04
 SINGLE_DX = (0.02, 0.01)
 DPI = 80
+COLOURS = ("tab:blue", "tab:red", "tab:purple")
 SMOOTH = 0.1
 
 
@@ -61,7 +62,7 @@ def dam_break() -> None:
         ax.plot(buchner["time"], buchner[name], "k.", ms=3, label="Buchner 2002 (exp.)")
         ax.plot(marrone["time"], marrone["h80"], "g-", lw=1, label="Marrone 2011 H/dx = 80")
         ax.plot(marrone["time"], marrone["h320"], "g--", lw=1, label="Marrone 2011 H/dx = 320")
-        for n, colour in zip(DAM_BREAK_N, ("tab:blue", "tab:red"), strict=True):
+        for n, colour in zip(DAM_BREAK_N, COLOURS, strict=False):
             t, p = wall_pressure(runs[n], y)
             ps = moving_average(t, p, SMOOTH)
             ax.plot(t, p, color=colour, lw=0.4, alpha=0.3)
@@ -99,7 +100,7 @@ def dam_break() -> None:
             tr = refs[k]["time"].to_numpy() * scale
             pr = moving_average(tr, refs[k][col].to_numpy() / (RHO0 * G * DB_H), SMOOTH)
             ax.plot(tr, pr, style, lw=1, label=f"TrixiParticles H/dx = {k}")
-        for n, colour in zip(DAM_BREAK_N, ("tab:blue", "tab:red"), strict=True):
+        for n, colour in zip(DAM_BREAK_N, COLOURS, strict=False):
             t, p = wall_pressure(runs[n], y)
             ps = moving_average(t, np.maximum(p, 0), SMOOTH)
             ax.plot(t, ps, color=colour, lw=1.1, label=f"rsph H/dx = {n}")
@@ -121,18 +122,19 @@ def dam_break() -> None:
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6, 3.5), layout="constrained")
-    print("\n## dam break: front (max particle x) vs TrixiParticles H/dx = 40, t <= 0.6 s")
-    ref = refs[40]
-    ax.plot(ref["time"], ref["max_x"] / DB_H, "k-", lw=1, label="TrixiParticles H/dx = 40")
-    for n, colour in zip(DAM_BREAK_N, ("tab:blue", "tab:red"), strict=True):
+    print("\n## dam break: front (max particle x) vs TrixiParticles, t <= 0.6 s")
+    for k, style in ((40, "g-"), (80, "k-")):
+        ax.plot(refs[k]["time"], refs[k]["max_x"] / DB_H, style, lw=1, label=f"Trixi H/dx = {k}")
+    for n, colour in zip(DAM_BREAK_N, COLOURS, strict=False):
         frames = snapshots(runs[n])
         t = np.array([f["t"][0] for f in frames])
         x = np.array([f["x"].max() for f in frames])
         ax.plot(t, x / DB_H, color=colour, lw=1.1, label=f"rsph H/dx = {n}")
         keep = t <= 0.6
+        ref = refs[80 if n >= 80 else 40]
         e = x[keep] - np.interp(t[keep], ref["time"].to_numpy(), ref["max_x"].to_numpy())
         rms, worst = np.sqrt(np.mean(e**2)) / DB_H, np.abs(e).max() / DB_H
-        print(f"H/dx = {n}: RMS {rms:.3f} H, max {worst:.3f} H")
+        print(f"H/dx = {n} (vs Trixi {80 if n >= 80 else 40}): RMS {rms:.3f} H, max {worst:.3f} H")
     ax.set(xlim=(0, 0.7), xlabel="t [s]", ylabel="front x / H", title="dam-break surge front")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
@@ -152,7 +154,7 @@ def martin_moyce() -> None:
         axes[0].plot(r[tc], r[zc], marker, ms=4, mfc="none", label=name.split("_")[0])
     res = reference("ocellaris_martin_moyce_residual_height.csv")
     axes[1].plot(res["tau"], res["H"], "ko", ms=4, mfc="none", label="Martin & Moyce")
-    for n, colour in zip(MARTIN_MOYCE_N, ("tab:blue", "tab:red"), strict=True):
+    for n, colour in zip(MARTIN_MOYCE_N, COLOURS, strict=False):
         h = hist[n]
         axes[0].plot(h["T"], h["Z"], color=colour, label=f"rsph a/dx = {n}")
         axes[1].plot(h["tau"], h["H_res"], color=colour, label=f"rsph a/dx = {n}")
@@ -211,7 +213,7 @@ def single_drop() -> None:
     print("\n## single drop: maxima and their times")
     print("| dx | max H_c+ | t | max D_c+ (crater) | max H_d+ | t |")
     print("|---|---|---|---|---|---|")
-    for dx, colour in zip(SINGLE_DX, ("tab:blue", "tab:red"), strict=True):
+    for dx, colour in zip(SINGLE_DX, COLOURS, strict=False):
         m = rsph.impact_metrics(run_case("single", dx))
         for ax, name in zip(axes, ("H_c_plus", "D_c_plus", "H_d_frame_plus"), strict=True):
             ax.plot(m["t"], m[name], color=colour, label=f"dx = {dx} m")
