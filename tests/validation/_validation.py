@@ -49,7 +49,13 @@ def full() -> bool:
 def data_dir() -> Path:
     given = os.environ.get("RSPH_VALIDATION_DATA")
     candidates = [Path(given)] if given else []
-    candidates += [REPO / "shared" / "validation-data", REPO.parent / "shared" / "validation-data"]
+    # The repository carries a copy (tests/validation/data, byte-identical to shared/, each
+    # file's first comment line naming its source), so a fresh clone validates on its own.
+    candidates += [
+        Path(__file__).resolve().parent / "data",
+        REPO / "shared" / "validation-data",
+        REPO.parent / "shared" / "validation-data",
+    ]
     for path in candidates:
         if path.is_dir():
             return path
