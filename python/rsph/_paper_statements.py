@@ -276,13 +276,16 @@ def _vertical(folder: Path, single: Path) -> list[Statement]:
             " m",
         )
     )
-    crown = _at(m, 0.34, "H_d_plus")
+    # The single-frame height: the first drop's crown phase has ended when the second crown
+    # rises (rsph.metrics.crown_phase), so the phase-masked H_d is null here.
+    crown = _at(m, 0.34, "H_d_frame_plus")
     rows.append(
         _check(
             "Fig. 3",
             "vertical",
             "secondary crown at t = 0.34 s",
-            "a rim off the axis at t = 0.34 s: H_d⁺ ≥ 3 dx/d (its shape: see the figure)",
+            "a rim off the axis at t = 0.34 s: single-frame H_d⁺ ≥ 3 dx/d (its shape: see the "
+            "figure)",
             f"H_d⁺ = {_fmt(crown)}",
             None if crown is None else crown >= 3 * dx / meta["analysis"]["d"],
             "",
