@@ -25,8 +25,8 @@ FINE = {"H_c_plus": (0.749, 0.58), "D_c_crater_plus": (2.990, 0.58)}
 #: (−9.8 %), D_c⁺ 2.891 (−3.3 %). The crater floor is a few particle rows deep at dx = 0.02
 #: (d/dx = 10), so its depth converges from below at first order in dx — the bound is ~1.5x
 #: the measured gap; a change of scheme or metric that moves the crater by a drop radius
-#: breaks it. (H_d⁺ is not compared: its maximum switches between the crown at 0.5 s and the
-#: wall run-up at 0.98 s from one resolution to the next.)
+#: breaks it. (H_d⁺ is not compared: it falls 16 % from dx = 0.02 to 0.01, 1.00 → 0.84, and
+#: two resolutions do not show whether it has converged.)
 BOUND = {"H_c_plus": 0.15, "D_c_crater_plus": 0.08}
 
 
