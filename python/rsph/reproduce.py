@@ -62,13 +62,9 @@ def _run_cases(
 ) -> dict[str, Path]:
     folders = {name: (out / "cases" / name).resolve() for name in PAPER_CASES}
     if scheduler:
-        try:
-            from dask.distributed import Client
-        except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise RuntimeError(
-                "a scheduler address needs dask.distributed: pip install 'rsph[cluster]'"
-            ) from exc
-        with Client(scheduler) as client:
+        from .sweep import dask_client
+
+        with dask_client(scheduler) as client:
             futures = [
                 client.submit(run_paper_case, n, dx, t_end, str(f), 1, pure=False)
                 for n, f in folders.items()

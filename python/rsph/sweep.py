@@ -26,6 +26,7 @@ from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import polars as pl
 
@@ -170,14 +171,19 @@ def _local(cases: Sequence[Case], workers: int) -> Iterable[pl.DataFrame]:
         yield from pool.map(run_case, cases)
 
 
-def _dask(cases: Sequence[Case], scheduler: str) -> Iterable[pl.DataFrame]:
+def dask_client(scheduler: str) -> Any:
+    """A ``dask.distributed.Client`` for ``scheduler``, with a clear error if dask is absent."""
     try:
         from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise RuntimeError(
             "a scheduler address needs dask.distributed: pip install 'rsph[cluster]'"
         ) from exc
-    with Client(scheduler) as client:
+    return Client(scheduler)
+
+
+def _dask(cases: Sequence[Case], scheduler: str) -> Iterable[pl.DataFrame]:
+    with dask_client(scheduler) as client:
         futures = client.map(run_case, list(cases), pure=False)
         yield from client.gather(futures)
 

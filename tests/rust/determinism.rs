@@ -26,6 +26,18 @@ fn one_and_two_threads_are_bitwise_identical_after_50_steps() {
     assert!(a.velocities().iter().any(|v| v.length() > 1.0));
 }
 
+/// The exact state of `s`, as a restart would read it back.
+fn saved_state(s: &rsph::Simulation) -> rsph::InitialState {
+    rsph::InitialState {
+        fluid_positions: s.positions(),
+        wall_positions: s.wall_positions().to_vec(),
+        fluid_velocities: s.velocities(),
+        fluid_masses: s.masses(),
+        fluid_densities: s.densities(),
+        ..Default::default()
+    }
+}
+
 fn state_bits(s: &rsph::Simulation) -> Vec<u64> {
     let mut out = vec![s.time().to_bits()];
     let (pos, vel, rho) = (s.positions(), s.velocities(), s.densities());
@@ -44,15 +56,7 @@ fn restart_from_state_is_bitwise_identical_to_uninterrupted_run() {
     whole.step_n(80).unwrap();
     let mut first = common::small_impact(dx, 2);
     first.step_n(40).unwrap();
-    let init = rsph::InitialState {
-        fluid_positions: first.positions(),
-        wall_positions: first.wall_positions().to_vec(),
-        fluid_velocities: first.velocities(),
-        fluid_masses: first.masses(),
-        fluid_densities: first.densities(),
-        ..Default::default()
-    };
-    let mut resumed = rsph::Simulation::new(init, first.params().clone()).unwrap();
+    let mut resumed = rsph::Simulation::new(saved_state(&first), first.params().clone()).unwrap();
     resumed.set_clock(first.time(), first.n_steps());
     assert_eq!(resumed.dt().to_bits(), first.dt().to_bits());
     resumed.step_n(40).unwrap();
@@ -67,33 +71,14 @@ fn neighbour_skin_and_reordering_change_speed_not_results() {
         reorder_every: 7,
         ..a.params().clone()
     };
-    a = rsph::Simulation::new(
-        rsph::InitialState {
-            fluid_positions: a.positions(),
-            wall_positions: a.wall_positions().to_vec(),
-            fluid_velocities: a.velocities(),
-            fluid_masses: a.masses(),
-            fluid_densities: a.densities(),
-            ..Default::default()
-        },
-        p,
-    )
-    .unwrap();
+    a = rsph::Simulation::new(saved_state(&a), p).unwrap();
     // b: no skin (lists rebuilt at every evaluation) and no storage reordering; a: both.
     let params = rsph::Params {
         neighbor_skin: 0.0,
         reorder_every: 0,
         ..a.params().clone()
     };
-    let init = rsph::InitialState {
-        fluid_positions: a.positions(),
-        wall_positions: a.wall_positions().to_vec(),
-        fluid_velocities: a.velocities(),
-        fluid_masses: a.masses(),
-        fluid_densities: a.densities(),
-        ..Default::default()
-    };
-    let mut b = rsph::Simulation::new(init, params).unwrap();
+    let mut b = rsph::Simulation::new(saved_state(&a), params).unwrap();
     a.step_n(60).unwrap();
     b.step_n(60).unwrap();
     let (rebuilds_a, reuses_a) = a.neighbor_list_stats();
