@@ -160,6 +160,19 @@ impl Workspace {
         self.built_radius = 0.0;
     }
 
+    /// Applies a storage permutation (slot `k` now holds what slot `perm[k]` held) to the
+    /// particle ids, and invalidates the neighbour lists.
+    pub fn permute_ids(&mut self, perm: &[u32]) {
+        let permuted: Vec<u32> = perm.iter().map(|&k| self.sort_key[k as usize]).collect();
+        self.sort_key[..self.n_fluid].copy_from_slice(&permuted);
+        self.built_radius = 0.0;
+    }
+
+    /// Particle id of each fluid storage slot.
+    pub fn ids(&self) -> &[u32] {
+        &self.sort_key[..self.n_fluid]
+    }
+
     /// The permutation that sorts `pos` by cell (stable counting sort on the solver's grid).
     /// Uses the workspace's cell list, so the neighbour lists must be rebuilt afterwards
     /// ([`Workspace::set_ids`] does that).

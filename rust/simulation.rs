@@ -132,8 +132,6 @@ pub struct Simulation {
     diverged: Option<Diverged>,
     pool: rayon::ThreadPool,
     stage_times: StageTimes,
-    /// Particle id of each storage slot (ids are the input order).
-    ids: Vec<u32>,
     /// Storage slot of each particle id.
     slots: Vec<u32>,
     reorders: u64,
@@ -469,7 +467,6 @@ impl Simulation {
             diverged: None,
             pool,
             stage_times: StageTimes::default(),
-            ids: (0..n as u32).collect(),
             slots: (0..n as u32).collect(),
             reorders: 0,
         };
@@ -605,11 +602,10 @@ impl Simulation {
         gather(&mut self.rho, perm);
         gather(&mut self.mass, perm);
         gather(&mut self.drho, perm);
-        gather(&mut self.ids, perm);
-        for (slot, &id) in self.ids.iter().enumerate() {
+        self.ws.permute_ids(perm);
+        for (slot, &id) in self.ws.ids().iter().enumerate() {
             self.slots[id as usize] = slot as u32;
         }
-        self.ws.set_ids(&self.ids);
         self.reorders += 1;
     }
 
@@ -717,9 +713,10 @@ impl Simulation {
                 let mut u = Vec2::ZERO;
                 let mut p = 0.0;
                 // Sum in particle-id order so the value does not depend on storage order.
+                let ids = self.ws.ids();
                 let mut near: Vec<(u32, u32, Real)> = Vec::new();
                 cells.for_each_neighbor(&self.pos, x, k.support(), |j, _, r| {
-                    near.push((self.ids[j as usize], j, r));
+                    near.push((ids[j as usize], j, r));
                 });
                 near.sort_unstable_by_key(|e| e.0);
                 for &(_, j, r) in &near {
@@ -856,7 +853,7 @@ impl Simulation {
         (self.pos.capacity() + self.vel.capacity() + self.acc.capacity() + self.wall_pos.capacity())
             * v2
             + (self.rho.capacity() + self.mass.capacity() + self.drho.capacity()) * r
-            + (self.ids.capacity() + self.slots.capacity()) * 4
+            + self.slots.capacity() * 4
             + self.ws.heap_bytes()
     }
 }

@@ -24,7 +24,8 @@ pub struct CellList {
     cell_start: Vec<u32>,
     /// Particle indices ordered by cell, increasing index inside a cell.
     sorted: Vec<u32>,
-    cell_of: Vec<u32>,
+    /// Scatter cursor per cell (kept to avoid an allocation per build).
+    cursor: Vec<u32>,
 }
 
 impl CellList {
@@ -42,7 +43,7 @@ impl CellList {
             ny,
             cell_start: vec![0; nx * ny + 1],
             sorted: Vec::new(),
-            cell_of: Vec::new(),
+            cursor: Vec::new(),
         }
     }
 
@@ -74,40 +75,38 @@ impl CellList {
 
     /// Bytes held (capacity).
     pub fn heap_bytes(&self) -> usize {
-        (self.cell_start.capacity() + self.sorted.capacity() + self.cell_of.capacity()) * 4
+        (self.cell_start.capacity() + self.sorted.capacity() + self.cursor.capacity()) * 4
     }
 
-    /// Sort `positions` into cells.
+    #[inline]
+    fn cell_index(&self, p: Vec2) -> usize {
+        let (cx, cy) = self.cell_coords(p);
+        cy * self.nx + cx
+    }
+
+    /// Sort `positions` into cells. The cell of each particle is computed twice (count, then
+    /// scatter) rather than stored: it costs a few flops and saves 4 bytes per particle.
     pub fn build(&mut self, positions: &[Vec2]) {
         let n = positions.len();
-        self.cell_of.resize(n, 0);
         self.sorted.resize(n, 0);
-        let (nx, lo, inv, nxm, nym) = (self.nx, self.lo, self.inv_cell, self.nx - 1, self.ny - 1);
-        self.cell_of
-            .par_iter_mut()
-            .zip(positions.par_iter())
-            .for_each(|(c, p)| {
-                let fx = ((p.x - lo.x) * inv).floor();
-                let fy = ((p.y - lo.y) * inv).floor();
-                let cx = (fx.max(0.0) as usize).min(nxm);
-                let cy = (fy.max(0.0) as usize).min(nym);
-                *c = (cy * nx + cx) as u32;
-            });
         self.cell_start.iter_mut().for_each(|c| *c = 0);
-        for &c in &self.cell_of {
-            self.cell_start[c as usize + 1] += 1;
+        for p in positions {
+            let c = self.cell_index(*p);
+            self.cell_start[c + 1] += 1;
         }
         for c in 1..self.cell_start.len() {
             self.cell_start[c] += self.cell_start[c - 1];
         }
-        // Scatter with a running cursor per cell; reuse `sorted` as output. Increasing i keeps
-        // the sort stable, so each cell lists its particles in increasing index.
+        // Scatter with a running cursor per cell. Increasing i keeps the sort stable, so each
+        // cell lists its particles in increasing index.
         let ncell = self.nx * self.ny;
-        let mut cursor: Vec<u32> = self.cell_start[..ncell].to_vec();
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            let slot = &mut cursor[c as usize];
-            self.sorted[*slot as usize] = i as u32;
-            *slot += 1;
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.cell_start[..ncell]);
+        for (i, p) in positions.iter().enumerate() {
+            let c = self.cell_index(*p);
+            let slot = self.cursor[c];
+            self.sorted[slot as usize] = i as u32;
+            self.cursor[c] = slot + 1;
         }
     }
 
