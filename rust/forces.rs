@@ -264,6 +264,25 @@ impl Workspace {
     }
 }
 
+/// The neighbours in `list` that lie inside the support of a particle at `r_i`, in list
+/// order, with `r_ij = r_i − r_j` and `|r_ij|²`. The one place where the passes drop the
+/// Verlet skin's out-of-support entries (so the summed set does not depend on when the lists
+/// were built).
+#[inline(always)]
+fn within_support<'a>(
+    records: &'a [Packed],
+    list: &'a [u32],
+    r_i: Vec2,
+    support_sq: Real,
+) -> impl Iterator<Item = (&'a Packed, Vec2, Real)> + 'a {
+    list.iter().filter_map(move |&j| {
+        let nb = &records[j as usize];
+        let r_ij = r_i - nb.pos;
+        let r2 = r_ij.length_squared();
+        (r2 < support_sq).then_some((nb, r_ij, r2))
+    })
+}
+
 /// Index in a sorted list where wall neighbours (indices ≥ `n`) begin.
 #[inline]
 fn split_at_walls(list: &[u32], n: usize) -> usize {
@@ -288,13 +307,7 @@ pub fn wall_pass(model: &Model, ws: &mut Workspace) {
         .for_each(|(w, (rec, p_w))| {
             let r_w = rec.pos;
             let mut acc = Extrapolation::default();
-            for &f in lists.of(w) {
-                let nb = &fluid[f as usize];
-                let r_wf = r_w - nb.pos;
-                let r2 = r_wf.length_squared();
-                if r2 >= support_sq {
-                    continue;
-                }
+            for (nb, r_wf, r2) in within_support(fluid, lists.of(w), r_w, support_sq) {
                 let wv = k.value(r2.sqrt());
                 acc.add(wv, eos.pressure(nb.rho), nb.rho, nb.vel, r_wf, g);
             }
@@ -323,13 +336,7 @@ pub fn gradient_pass(model: &Model, ws: &mut Workspace, grad_out: &mut [Vec2]) {
             let mut a = Mat2::ZERO;
             let mut raw = Vec2::ZERO;
             // One loop for fluid and wall neighbours: the record layout makes them alike.
-            for &j in lists.of(i) {
-                let nb = &packed[j as usize];
-                let r_ij = r_i - nb.pos;
-                let r2 = r_ij.length_squared();
-                if r2 >= support_sq {
-                    continue;
-                }
+            for (nb, r_ij, r2) in within_support(packed, lists.of(i), r_i, support_sq) {
                 let gw = r_ij * k.derivative_over_r(r2.sqrt());
                 a += renormalisation::matrix_pair(gw, -r_ij, nb.vol);
                 raw += gw * ((nb.rho - rho_i) * nb.vol);
@@ -372,13 +379,7 @@ pub fn force_pass(model: &Model, ws: &Workspace, drho: &mut [Real], acc: &mut [V
             let mut visc = Vec2::ZERO;
             let list = ws.fluid_neighbors.of(i);
             let split = split_at_walls(list, n);
-            for &j in &list[..split] {
-                let nb = &packed[j as usize];
-                let r_ij = r_i - nb.pos;
-                let r2 = r_ij.length_squared();
-                if r2 >= support_sq {
-                    continue;
-                }
+            for (nb, r_ij, r2) in within_support(packed, &list[..split], r_i, support_sq) {
                 let fac = k.derivative_over_r(r2.sqrt());
                 let gw = r_ij * fac;
                 let r_ji = -r_ij;
@@ -389,13 +390,7 @@ pub fn force_pass(model: &Model, ws: &Workspace, drho: &mut [Real], acc: &mut [V
                 fp += momentum::pressure_pair(p_i, eos.pressure(nb.rho), gw, v_j);
                 visc += gw * (viscosity::pi_ij(nb.vel - u_i, r_ji, r2, h2) * v_j);
             }
-            for &j in &list[split..] {
-                let nb = &packed[j as usize];
-                let r_ij = r_i - nb.pos;
-                let r2 = r_ij.length_squared();
-                if r2 >= support_sq {
-                    continue;
-                }
+            for (nb, r_ij, r2) in within_support(packed, &list[split..], r_i, support_sq) {
                 let gw = r_ij * k.derivative_over_r(r2.sqrt());
                 // Wall velocity is zero in the continuity term (fixed tank); the δ-term runs
                 // over fluid only (SPEC §2).
