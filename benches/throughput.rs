@@ -3,7 +3,8 @@
 //! before/after comparisons while optimising. Settings via environment variables:
 //! `RSPH_DX` (0.01), `RSPH_H` (2.0), `RSPH_THREADS` (1,2), `RSPH_STEPS` (100), `RSPH_SKIN`
 //! (neighbour skin as a fraction of 2h; default 0.1), `RSPH_SHUFFLE` (set: shuffle the fluid
-//! order first), `RSPH_REORDER` (storage reordering interval in steps; 0 = never).
+//! order first), `RSPH_REORDER` (storage reordering interval in steps; 0 = never), `RSPH_DROP_V` (initial drop
+//! velocity [m/s], e.g. -2.8 for the impact speed).
 mod common;
 use common::single_drop;
 use rsph::Real;

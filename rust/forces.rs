@@ -25,7 +25,7 @@ use crate::math::{Mat2, Real, Vec2};
 use crate::neighbors::{CellList, NeighborLists};
 use crate::physics::damping::{self, DampingZone};
 use crate::physics::equation_of_state::LinearEos;
-use crate::physics::{continuity, density_diffusion, momentum, renormalisation, viscosity};
+use crate::physics::{renormalisation, viscosity};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -333,14 +333,22 @@ pub fn gradient_pass(model: &Model, ws: &mut Workspace, grad_out: &mut [Vec2]) {
         .for_each(|(i, (grad, used))| {
             let me = &packed[i];
             let (r_i, rho_i) = (me.pos, me.rho);
-            let mut a = Mat2::ZERO;
+            // `A_i` is symmetric (∇_i W_ij ∥ r_ij): three sums, see
+            // [`renormalisation::matrix_pair_symmetric`].
+            let (mut axx, mut axy, mut ayy) = (0.0, 0.0, 0.0);
             let mut raw = Vec2::ZERO;
             // One loop for fluid and wall neighbours: the record layout makes them alike.
             for (nb, r_ij, r2) in within_support(packed, lists.of(i), r_i, support_sq) {
-                let gw = r_ij * k.derivative_over_r(r2.sqrt());
-                a += renormalisation::matrix_pair(gw, -r_ij, nb.vol);
-                raw += gw * ((nb.rho - rho_i) * nb.vol);
+                // (W'/r) V_j, then ∇_i W_ij V_j = r_ij (W'/r) V_j.
+                let fv = k.derivative_over_r_inside(r2.sqrt()) * nb.vol;
+                let gwv = r_ij * fv;
+                let (xx, xy, yy) = renormalisation::matrix_pair_symmetric(gwv, r_ij);
+                axx += xx;
+                axy += xy;
+                ayy += yy;
+                raw += gwv * (nb.rho - rho_i);
             }
+            let a = Mat2::from_cols(Vec2::new(axx, axy), Vec2::new(axy, ayy));
             let (l, inverted) = renormalisation::correction_matrix(a);
             *grad = l * raw;
             *used = inverted;
@@ -373,41 +381,53 @@ pub fn force_pass(model: &Model, ws: &Workspace, drho: &mut [Real], acc: &mut [V
             let me = &packed[i];
             let (r_i, u_i, rho_i, g_i) = (me.pos, me.vel, me.rho, me.grad);
             let p_i = eos.pressure(rho_i);
+            // Per pair, with f = W'(r)/r, fv = f V_j, ∇_i W_ij V_j = r_ij fv and
+            // u_ij = u_i − u_j (the physics modules' pair terms, regrouped):
+            //   continuity  ρ_i Σ u_ij · ∇W V_j                       → div  += u_ij · r_ij fv
+            //   δ-term      Σ 2ψ_ij r_ji·∇W V_j / r² = −2 Σ ψ_ij fv   → diff += ψ_ij fv
+            //   momentum    −Σ (p_i + p_j) ∇W V_j / ρ_i
+            //   viscosity   + α h c0 ρ0 Σ π_ij ∇W V_j / ρ_i,  π_ij = u_ji·r_ji / (r² + εh²)
+            //               = u_ij·r_ij / (r² + εh²)
+            //               → force += r_ij fv (α h c0 ρ0 π_ij − (p_i + p_j)), ÷ ρ_i at the end.
+            // ψ_ij = (ρ_j − ρ_i) − ½(∇ρ_i + ∇ρ_j)·r_ji = (ρ_j − ρ_i) + (½∇ρ_i + ½∇ρ_j)·r_ij
+            // (halving is exact in binary floating point, so the halved gradients are exact).
+            let half_g_i = g_i * 0.5;
             let mut div = 0.0;
             let mut diff = 0.0;
-            let mut fp = Vec2::ZERO;
-            let mut visc = Vec2::ZERO;
+            let mut force = Vec2::ZERO;
             let list = ws.fluid_neighbors.of(i);
             let split = split_at_walls(list, n);
             for (nb, r_ij, r2) in within_support(packed, &list[..split], r_i, support_sq) {
-                let fac = k.derivative_over_r(r2.sqrt());
-                let gw = r_ij * fac;
-                let r_ji = -r_ij;
-                let v_j = nb.vol;
-                div += continuity::divergence_pair(u_i - nb.vel, gw, v_j);
-                let psi = density_diffusion::psi(rho_i, nb.rho, g_i, nb.grad, r_ji);
-                diff += density_diffusion::diffusion_pair_factored(psi, fac, v_j);
-                fp += momentum::pressure_pair(p_i, eos.pressure(nb.rho), gw, v_j);
-                visc += gw * (viscosity::pi_ij(nb.vel - u_i, r_ji, r2, h2) * v_j);
+                let fv = k.derivative_over_r_inside(r2.sqrt()) * nb.vol;
+                let gwv = r_ij * fv;
+                let u_ij = u_i - nb.vel;
+                div += u_ij.dot(gwv);
+                let psi = (nb.rho - rho_i) + (half_g_i + nb.grad * 0.5).dot(r_ij);
+                diff += psi * fv;
+                let pi = viscosity::pi_ij(u_ij, r_ij, r2, h2);
+                force += gwv * (visc_coef * pi - (p_i + eos.pressure(nb.rho)));
             }
             for (nb, r_ij, r2) in within_support(packed, &list[split..], r_i, support_sq) {
-                let gw = r_ij * k.derivative_over_r(r2.sqrt());
+                let gwv = r_ij * (k.derivative_over_r_inside(r2.sqrt()) * nb.vol);
                 // Wall velocity is zero in the continuity term (fixed tank); the δ-term runs
-                // over fluid only (SPEC §2).
-                div += continuity::divergence_pair(u_i, gw, nb.vol);
-                fp += momentum::pressure_pair(p_i, eos.pressure(nb.rho), gw, nb.vol);
-                if no_slip {
-                    visc += gw * (viscosity::pi_ij(nb.vel - u_i, -r_ij, r2, h2) * nb.vol);
-                }
+                // over fluid only (SPEC §2); viscosity with the wall's ũ_w only for no-slip.
+                div += u_i.dot(gwv);
+                let visc = if no_slip {
+                    visc_coef * viscosity::pi_ij(u_i - nb.vel, r_ij, r2, h2)
+                } else {
+                    0.0
+                };
+                force += gwv * (visc - (p_i + eos.pressure(nb.rho)));
             }
-            *drho_i = rho_i * div + delta_coef * diff;
+            // −2 Σ ψ fv: scaling by −2 is exact, so it may come out of the sum.
+            *drho_i = rho_i * div + delta_coef * (-2.0 * diff);
             let inv_rho = 1.0 / rho_i;
             let beta = if zones.is_empty() {
                 0.0
             } else {
                 damping::coefficient(zones, r_i)
             };
-            *acc_i = -fp * inv_rho + model.gravity + visc * (visc_coef * inv_rho) - u_i * beta;
+            *acc_i = force * inv_rho + model.gravity - u_i * beta;
         });
 }
 

@@ -1,5 +1,6 @@
 //! Geometry shared by the benches: the paper's single-drop case (tank 2 m × 1 m, drop
-//! d = 0.2 m centred at (1.0, 1.5), released at rest), built on the (i + ½) dx lattice with
+//! d = 0.2 m centred at (1.0, 1.5), released at rest, or at the speed `RSPH_DROP_V` [m/s] to
+//! time the impact phase), built on the (i + ½) dx lattice with
 //! ceil(2h/dx) wall layers.
 use rsph::{InitialState, Params, Real, Simulation, Vec2};
 
@@ -28,7 +29,7 @@ pub fn single_drop(dx: Real, h_factor: Real, threads: usize) -> Simulation {
             if p.length() <= r {
                 fluid.push(Vec2::new(1.0, 1.5) + p);
                 pressure.push(0.0);
-                vel.push(Vec2::ZERO);
+                vel.push(Vec2::new(0.0, drop_v()));
             }
         }
     }
@@ -60,4 +61,11 @@ pub fn single_drop(dx: Real, h_factor: Real, threads: usize) -> Simulation {
         },
     )
     .expect("valid case")
+}
+
+/// Initial vertical drop velocity from `RSPH_DROP_V` (default 0: at rest).
+fn drop_v() -> Real {
+    std::env::var("RSPH_DROP_V")
+        .map(|v| v.parse().expect("RSPH_DROP_V must be a number [m/s]"))
+        .unwrap_or(0.0)
 }

@@ -21,6 +21,10 @@ pub struct WendlandC2 {
     alpha: Real,
     support: Real,
     support_sq: Real,
+    /// `0.5 / h`, so that `1 − q/2 = 1 − r · half_inv_h`.
+    half_inv_h: Real,
+    /// `−5 α_D / h²`, so that `W'(r)/r = dw_coef (1 − q/2)³`.
+    dw_coef: Real,
 }
 
 impl WendlandC2 {
@@ -33,6 +37,8 @@ impl WendlandC2 {
             alpha: 7.0 / (4.0 * PI * h * h),
             support: 2.0 * h,
             support_sq: 4.0 * h * h,
+            half_inv_h: 0.5 / h,
+            dw_coef: -5.0 * (7.0 / (4.0 * PI * h * h)) / (h * h),
         }
     }
 
@@ -96,6 +102,17 @@ impl WendlandC2 {
         let t = 1.0 - 0.5 * q;
         -5.0 * self.alpha * t * t * t * self.inv_h * self.inv_h
     }
+
+    /// `W'(r) / r = −5 α_D (1 − q/2)³ / h²` for a pair already known to lie inside the
+    /// support (`r² < 4h²`): no branch, one precomputed coefficient, a dependency chain of
+    /// five operations (the neighbour passes' hot path). Equal to
+    /// [`WendlandC2::derivative_over_r`] to round-off (tested); for `r` rounded up to `2h` it
+    /// returns `≈ 0` like the branching form.
+    #[inline(always)]
+    pub fn derivative_over_r_inside(&self, r: Real) -> Real {
+        let t = 1.0 - r * self.half_inv_h;
+        self.dw_coef * (t * t * t)
+    }
 }
 
 #[cfg(test)]
@@ -153,6 +170,23 @@ mod tests {
                 / (2.0 * eps);
             let scale = k.alpha / h;
             assert!((g.x - fx).abs() < 1e-6 * scale && (g.y - fy).abs() < 1e-6 * scale);
+        }
+    }
+
+    #[test]
+    fn branch_free_derivative_equals_branching_form() {
+        // Same formula with the constants folded: equal to a few ulp of the peak |W'/r|
+        // (5 rounded operations instead of 8; 1e-14 relative is ~50 ulp of headroom).
+        for &h in &[0.013, 0.02, 0.7] {
+            let k = WendlandC2::new(h);
+            let peak = k.derivative_over_r(0.0).abs();
+            for i in 0..=1000 {
+                let r = 2.0 * h * i as Real / 1000.0;
+                let (a, b) = (k.derivative_over_r(r), k.derivative_over_r_inside(r));
+                assert!((a - b).abs() <= 1e-14 * peak, "h={h} r={r}: {a} vs {b}");
+            }
+            // At the edge of the support both vanish (to round-off for the branch-free one).
+            assert!(k.derivative_over_r_inside(2.0 * h).abs() <= 1e-14 * peak);
         }
     }
 

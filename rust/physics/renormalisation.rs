@@ -31,6 +31,17 @@ pub fn matrix_pair(grad_w: Vec2, r_ji: Vec2, v_j: Real) -> Mat2 {
     Mat2::from_cols(g * r_ji.x, g * r_ji.y)
 }
 
+/// One neighbour's contribution to `A_i` as its three distinct entries `(A_xx, A_xy, A_yy)`,
+/// given `gwv = ∇_i W_ij V_j` and `r_ij = r_i − r_j`.
+///
+/// `∇_i W_ij = (W'/r) r_ij` is parallel to `r_ij`, so `∇_i W_ij ⊗ (r_j − r_i) V_j =
+/// −gwv ⊗ r_ij` is symmetric: `A_xy = A_yx = −gwv_x r_ij,y` (= `−gwv_y r_ij,x` up to
+/// round-off). Three products instead of four; equal to [`matrix_pair`] to round-off (tested).
+#[inline(always)]
+pub fn matrix_pair_symmetric(gwv: Vec2, r_ij: Vec2) -> (Real, Real, Real) {
+    (-gwv.x * r_ij.x, -gwv.x * r_ij.y, -gwv.y * r_ij.y)
+}
+
 /// Smallest eigenvalue of the symmetric part of `a`.
 #[inline]
 pub fn min_sym_eigenvalue(a: Mat2) -> Real {
@@ -71,6 +82,37 @@ mod tests {
             }
         }
         pts
+    }
+
+    #[test]
+    fn symmetric_pair_equals_full_pair() {
+        // Same products in another grouping: equal to a few ulp of the entries' scale.
+        let k = WendlandC2::new(0.02);
+        let mut rng = SmallRng::seed_from_u64(7);
+        for _ in 0..1000 {
+            let r_ij = Vec2::new(rng.random::<Real>() - 0.5, rng.random::<Real>() - 0.5) * 0.07;
+            if r_ij.length() >= k.support() {
+                continue; // the branch-free derivative is for pairs inside the support
+            }
+            let v = 1e-4 * (0.5 + rng.random::<Real>());
+            let full = matrix_pair(k.gradient(r_ij, r_ij.length()), -r_ij, v);
+            let gwv = r_ij * (k.derivative_over_r_inside(r_ij.length()) * v);
+            let (xx, xy, yy) = matrix_pair_symmetric(gwv, r_ij);
+            let scale = full
+                .x_axis
+                .abs()
+                .max(full.y_axis.abs())
+                .max_element()
+                .max(1e-300);
+            for (a, b) in [
+                (full.x_axis.x, xx),
+                (full.x_axis.y, xy),
+                (full.y_axis.x, xy),
+                (full.y_axis.y, yy),
+            ] {
+                assert!((a - b).abs() <= 1e-13 * scale, "{a} vs {b}");
+            }
+        }
     }
 
     fn a_matrix_and_raw_gradient(

@@ -152,3 +152,116 @@ fn delta_term_conserves_mass() {
         "Σ V dρ/dt = {total}, scale {scale}"
     );
 }
+
+/// The passes regroup the pair terms for speed (one `(W'/r) V_j` factor, a symmetric `A_i`,
+/// pressure and viscosity in one vector sum). This recomputes the right-hand side by brute
+/// force over all pairs with the physics modules' textbook pair functions, on a cloud above a
+/// row of walls, and asks for agreement to 1e-10 of each particle's sum of |terms|: different
+/// groupings of the same products differ by round-off (≈ 1e-16 × terms × the conditioning of
+/// `L_i`, ≤ 10 here), while a wrong sign, factor or missing term shows up at O(1).
+#[test]
+fn passes_equal_brute_force_textbook_terms() {
+    use rsph::math::Mat2;
+    use rsph::physics::{continuity, density_diffusion, momentum, renormalisation, viscosity};
+    for (seed, slip) in [(5, WallSlip::FreeSlip), (6, WallSlip::NoSlip)] {
+        let c = cloud(seed, true, true);
+        let n = c.pos.len();
+        let walls: Vec<Vec2> = (0..3)
+            .flat_map(|k| {
+                (-3..33).map(move |i| Vec2::new(i as Real * 0.01, -0.01 * (k as Real + 1.0)))
+            })
+            .collect();
+        let mut m = model(0.1, 0.02);
+        m.wall_slip = slip;
+        m.gravity = Vec2::new(0.0, -9.81);
+        let mut ws = Workspace::new(n, &walls, [-0.1, -0.1, 0.4, 0.35], m.kernel.h());
+        let (mut drho, mut acc) = (vec![0.0; n], vec![Vec2::ZERO; n]);
+        let s = StateRef {
+            pos: &c.pos,
+            vel: &c.vel,
+            rho: &c.rho,
+            mass: &c.mass,
+        };
+        evaluate(
+            &m,
+            s,
+            &mut ws,
+            &mut drho,
+            &mut acc,
+            &mut StageTimes::default(),
+        );
+        let rec = ws.packed.clone(); // walls: ρ_w, ũ_w, V = dx² from the wall pass
+        let k = m.kernel;
+        let (h, c0) = (k.h(), m.eos.c0);
+        let rec = &rec;
+        let pairs = |i: usize| {
+            (0..rec.len()).filter(move |&j| {
+                j != i && (rec[i].pos - rec[j].pos).length_squared() < k.support_sq()
+            })
+        };
+        // Renormalised density gradient.
+        let mut grad = vec![Vec2::ZERO; n];
+        for i in 0..n {
+            let (mut a, mut raw, mut scale) = (Mat2::ZERO, Vec2::ZERO, 0.0);
+            for j in pairs(i) {
+                let r_ij = rec[i].pos - rec[j].pos;
+                let gw = k.gradient(r_ij, r_ij.length());
+                a += renormalisation::matrix_pair(gw, -r_ij, rec[j].vol);
+                let t = gw * ((rec[j].rho - rec[i].rho) * rec[j].vol);
+                raw += t;
+                scale += t.length();
+            }
+            let (l, _) = renormalisation::correction_matrix(a);
+            grad[i] = l * raw;
+            let err = (grad[i] - rec[i].grad).length();
+            assert!(
+                err <= 1e-10 * scale * 10.0,
+                "∇ρ of {i}: {err} (scale {scale})"
+            );
+        }
+        // Continuity with the δ-term, momentum with pressure, viscosity, gravity.
+        for i in 0..n {
+            let (ri, ui, rhoi) = (rec[i].pos, rec[i].vel, rec[i].rho);
+            let p_i = m.eos.pressure(rhoi);
+            let (mut d, mut d_scale) = (0.0, 0.0);
+            let (mut f, mut f_scale) = (Vec2::ZERO, 0.0);
+            for j in pairs(i) {
+                let r_ij = ri - rec[j].pos;
+                let r2 = r_ij.length_squared();
+                let gw = k.gradient(r_ij, r2.sqrt());
+                let v_j = rec[j].vol;
+                let wall = j >= n;
+                let u_j = if wall { Vec2::ZERO } else { rec[j].vel };
+                let cont = rhoi * continuity::divergence_pair(ui - u_j, gw, v_j);
+                let diff = if wall {
+                    0.0
+                } else {
+                    let psi = density_diffusion::psi(rhoi, rec[j].rho, grad[i], grad[j], -r_ij);
+                    m.delta * h * c0 * density_diffusion::diffusion_pair(psi, -r_ij, gw, v_j, r2)
+                };
+                d += cont + diff;
+                d_scale += cont.abs() + diff.abs();
+                let fp = -momentum::pressure_pair(p_i, m.eos.pressure(rec[j].rho), gw, v_j) / rhoi;
+                let visc = if wall && slip == WallSlip::FreeSlip {
+                    Vec2::ZERO
+                } else {
+                    let pi = viscosity::pi_ij(rec[j].vel - ui, -r_ij, r2, h * h);
+                    gw * (pi * v_j * m.alpha * h * c0 * m.eos.rho0 / rhoi)
+                };
+                f += fp + visc;
+                f_scale += fp.length() + visc.length();
+            }
+            f += m.gravity;
+            assert!(
+                (d - drho[i]).abs() <= 1e-10 * d_scale,
+                "Dρ/Dt of {i}: {} vs {d} (scale {d_scale})",
+                drho[i]
+            );
+            assert!(
+                (f - acc[i]).length() <= 1e-10 * f_scale,
+                "Du/Dt of {i}: {} vs {f} (scale {f_scale})",
+                acc[i]
+            );
+        }
+    }
+}
