@@ -171,6 +171,27 @@ pub struct NeighborLists {
 /// Queries per parallel block when filling the lists.
 const BLOCK: usize = 512;
 
+/// Sorts `list` by `key(j)` (keys unique, as particle ids are). Short lists — all of them
+/// in practice — are sorted as `key << 32 | j` words on the stack, so the comparisons touch
+/// neither memory nor the key function; the order equals `sort_unstable_by_key`'s.
+#[inline]
+fn sort_by_key_packed(list: &mut [u32], key: &impl Fn(u32) -> u32) {
+    const STACK: usize = 256;
+    if list.len() > STACK {
+        list.sort_unstable_by_key(|&j| key(j));
+        return;
+    }
+    let mut words = [0u64; STACK];
+    let words = &mut words[..list.len()];
+    for (w, &j) in words.iter_mut().zip(list.iter()) {
+        *w = (u64::from(key(j)) << 32) | u64::from(j);
+    }
+    words.sort_unstable();
+    for (j, &w) in list.iter_mut().zip(words.iter()) {
+        *j = w as u32;
+    }
+}
+
 impl NeighborLists {
     /// Rebuild: for each query `i` in `0..n_query` (the first `n_query` entries of `positions`),
     /// every `j ≠ i` with `|r_i − r_j| < radius` and `keep(j)`, in the cell list's fixed order.
@@ -270,7 +291,7 @@ impl NeighborLists {
                         at += 1;
                     }
                 });
-                slice[first..at].sort_unstable_by_key(|&j| sort_key(j));
+                sort_by_key_packed(&mut slice[first..at], &sort_key);
             }
         });
     }
