@@ -69,7 +69,7 @@ fn main() {
         let reorders = sim.reorders();
         println!(
             "lists rebuilt {rebuilds}, reused {reuses}, reorders {reorders}; dx={dx} h/dx={hf} threads={threads} particles={n} steps={steps}: {:.3} M particle-steps/s \
-             | neighbors {:.3}s walls {:.3}s gradient {:.3}s forces {:.3}s integration {:.3}s | {} B/particle",
+             | neighbors {:.3}s walls {:.3}s gradient {:.3}s forces {:.3}s integration {:.3}s | {} B/particle | state {:016x}",
             n as f64 * steps as f64 / el / 1e6,
             after.neighbors - before.neighbors,
             after.walls - before.walls,
@@ -77,6 +77,30 @@ fn main() {
             after.forces - before.forces,
             after.integration - before.integration,
             sim.heap_bytes() / n,
+            state_checksum(&sim),
         );
     }
+}
+
+/// FNV-1a hash of the bits of every fluid position, velocity and density (in particle-id
+/// order): equal hashes across commits or settings mean bitwise-identical results.
+fn state_checksum(sim: &rsph::Simulation) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    let mut eat = |x: Real| {
+        for b in x.to_bits().to_le_bytes() {
+            h = (h ^ u64::from(b)).wrapping_mul(0x100000001b3);
+        }
+    };
+    for (p, (v, r)) in sim
+        .positions()
+        .iter()
+        .zip(sim.velocities().iter().zip(sim.densities()))
+    {
+        eat(p.x);
+        eat(p.y);
+        eat(v.x);
+        eat(v.y);
+        eat(r);
+    }
+    h
 }

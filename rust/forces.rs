@@ -63,8 +63,9 @@ pub struct Packed {
     pub pos: Vec2,
     /// Velocity (walls: `ũ_w` for the no-slip viscous term).
     pub vel: Vec2,
-    /// Renormalised density gradient (fluid only).
-    pub grad: Vec2,
+    /// Half the renormalised density gradient, `½⟨∇ρ⟩ᴸ` (fluid only; the δ-term's `ψ_ij` needs
+    /// only `½(∇ρ_i + ∇ρ_j)`, and halving is exact).
+    pub half_grad: Vec2,
     /// Density (walls: `ρ_w` from the EOS of `p_w`).
     pub rho: Real,
     /// Volume `m/ρ` (walls: `dx²`).
@@ -333,7 +334,8 @@ pub fn gradient_pass(model: &Model, ws: &mut Workspace, grad_out: &mut [Vec2]) {
         .for_each(|(i, (grad, used))| {
             let me = &packed[i];
             let (r_i, rho_i) = (me.pos, me.rho);
-            // `A_i` is symmetric (∇_i W_ij ∥ r_ij): three sums, see
+            // `A_i = −Σ ∇_i W_ij V_j ⊗ r_ij` is symmetric (∇_i W_ij ∥ r_ij): three sums of
+            // positive products, negated at the end (exact), see
             // [`renormalisation::matrix_pair_symmetric`].
             let (mut axx, mut axy, mut ayy) = (0.0, 0.0, 0.0);
             let mut raw = Vec2::ZERO;
@@ -348,7 +350,7 @@ pub fn gradient_pass(model: &Model, ws: &mut Workspace, grad_out: &mut [Vec2]) {
                 ayy += yy;
                 raw += gwv * (nb.rho - rho_i);
             }
-            let a = Mat2::from_cols(Vec2::new(axx, axy), Vec2::new(axy, ayy));
+            let a = -Mat2::from_cols(Vec2::new(axx, axy), Vec2::new(axy, ayy));
             let (l, inverted) = renormalisation::correction_matrix(a);
             *grad = l * raw;
             *used = inverted;
@@ -356,7 +358,7 @@ pub fn gradient_pass(model: &Model, ws: &mut Workspace, grad_out: &mut [Vec2]) {
     ws.packed[..n]
         .par_iter_mut()
         .zip(grad_out.par_iter())
-        .for_each(|(r, g)| r.grad = *g);
+        .for_each(|(r, g)| r.half_grad = *g * 0.5);
 }
 
 /// Pass 3: `Dρ/Dt` and `Du/Dt` of every fluid particle.
@@ -379,7 +381,7 @@ pub fn force_pass(model: &Model, ws: &Workspace, drho: &mut [Real], acc: &mut [V
         .enumerate()
         .for_each(|(i, (drho_i, acc_i))| {
             let me = &packed[i];
-            let (r_i, u_i, rho_i, g_i) = (me.pos, me.vel, me.rho, me.grad);
+            let (r_i, u_i, rho_i, half_g_i) = (me.pos, me.vel, me.rho, me.half_grad);
             let p_i = eos.pressure(rho_i);
             // Per pair, with f = W'(r)/r, fv = f V_j, ∇_i W_ij V_j = r_ij fv and
             // u_ij = u_i − u_j (the physics modules' pair terms, regrouped):
@@ -390,8 +392,7 @@ pub fn force_pass(model: &Model, ws: &Workspace, drho: &mut [Real], acc: &mut [V
             //               = u_ij·r_ij / (r² + εh²)
             //               → force += r_ij fv (α h c0 ρ0 π_ij − (p_i + p_j)), ÷ ρ_i at the end.
             // ψ_ij = (ρ_j − ρ_i) − ½(∇ρ_i + ∇ρ_j)·r_ji = (ρ_j − ρ_i) + (½∇ρ_i + ½∇ρ_j)·r_ij
-            // (halving is exact in binary floating point, so the halved gradients are exact).
-            let half_g_i = g_i * 0.5;
+            // (halving is exact in binary floating point; the records hold ½∇ρ).
             let mut div = 0.0;
             let mut diff = 0.0;
             let mut force = Vec2::ZERO;
@@ -402,7 +403,7 @@ pub fn force_pass(model: &Model, ws: &Workspace, drho: &mut [Real], acc: &mut [V
                 let gwv = r_ij * fv;
                 let u_ij = u_i - nb.vel;
                 div += u_ij.dot(gwv);
-                let psi = (nb.rho - rho_i) + (half_g_i + nb.grad * 0.5).dot(r_ij);
+                let psi = (nb.rho - rho_i) + (half_g_i + nb.half_grad).dot(r_ij);
                 diff += psi * fv;
                 let pi = viscosity::pi_ij(u_ij, r_ij, r2, h2);
                 force += gwv * (visc_coef * pi - (p_i + eos.pressure(nb.rho)));

@@ -31,15 +31,17 @@ pub fn matrix_pair(grad_w: Vec2, r_ji: Vec2, v_j: Real) -> Mat2 {
     Mat2::from_cols(g * r_ji.x, g * r_ji.y)
 }
 
-/// One neighbour's contribution to `A_i` as its three distinct entries `(A_xx, A_xy, A_yy)`,
-/// given `gwv = ∇_i W_ij V_j` and `r_ij = r_i − r_j`.
+/// One neighbour's contribution to `−A_i` as its three distinct entries `(xx, xy, yy)`, given
+/// `gwv = ∇_i W_ij V_j` and `r_ij = r_i − r_j`.
 ///
 /// `∇_i W_ij = (W'/r) r_ij` is parallel to `r_ij`, so `∇_i W_ij ⊗ (r_j − r_i) V_j =
 /// −gwv ⊗ r_ij` is symmetric: `A_xy = A_yx = −gwv_x r_ij,y` (= `−gwv_y r_ij,x` up to
-/// round-off). Three products instead of four; equal to [`matrix_pair`] to round-off (tested).
+/// round-off). The caller sums these and negates the sum (negation commutes exactly with
+/// rounded addition). Three products instead of four; equal to `−`[`matrix_pair`] to
+/// round-off (tested).
 #[inline(always)]
 pub fn matrix_pair_symmetric(gwv: Vec2, r_ij: Vec2) -> (Real, Real, Real) {
-    (-gwv.x * r_ij.x, -gwv.x * r_ij.y, -gwv.y * r_ij.y)
+    (gwv.x * r_ij.x, gwv.x * r_ij.y, gwv.y * r_ij.y)
 }
 
 /// Smallest eigenvalue of the symmetric part of `a`.
@@ -98,6 +100,7 @@ mod tests {
             let full = matrix_pair(k.gradient(r_ij, r_ij.length()), -r_ij, v);
             let gwv = r_ij * (k.derivative_over_r_inside(r_ij.length()) * v);
             let (xx, xy, yy) = matrix_pair_symmetric(gwv, r_ij);
+            let (xx, xy, yy) = (-xx, -xy, -yy);
             let scale = full
                 .x_axis
                 .abs()

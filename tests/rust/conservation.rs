@@ -213,7 +213,7 @@ fn passes_equal_brute_force_textbook_terms() {
             }
             let (l, _) = renormalisation::correction_matrix(a);
             grad[i] = l * raw;
-            let err = (grad[i] - rec[i].grad).length();
+            let err = (grad[i] - rec[i].half_grad * 2.0).length();
             assert!(
                 err <= 1e-10 * scale * 10.0,
                 "∇ρ of {i}: {err} (scale {scale})"
