@@ -21,6 +21,7 @@
 
 use crate::boundary::adami::{Extrapolation, WallSlip};
 use crate::kernel::WendlandC2;
+use crate::lanes::{self, Isa};
 use crate::math::{Mat2, Real, Vec2};
 use crate::neighbors::{CellList, NeighborLists};
 use crate::physics::damping::{self, DampingZone};
@@ -325,32 +326,21 @@ pub fn wall_pass(model: &Model, ws: &mut Workspace) {
 pub fn gradient_pass(model: &Model, ws: &mut Workspace, grad_out: &mut [Vec2]) {
     let n = ws.n_fluid;
     let k = model.kernel;
-    let support_sq = k.support_sq();
     let (packed, lists) = (&ws.packed, &ws.fluid_neighbors);
+    let isa = Isa::detect();
     grad_out
         .par_iter_mut()
         .zip(ws.l_inverted.par_iter_mut())
         .enumerate()
         .for_each(|(i, (grad, used))| {
             let me = &packed[i];
-            let (r_i, rho_i) = (me.pos, me.rho);
             // `A_i = −Σ ∇_i W_ij V_j ⊗ r_ij` is symmetric (∇_i W_ij ∥ r_ij): three sums of
             // positive products, negated at the end (exact), see
-            // [`renormalisation::matrix_pair_symmetric`].
-            let (mut axx, mut axy, mut ayy) = (0.0, 0.0, 0.0);
-            let mut raw = Vec2::ZERO;
-            // One loop for fluid and wall neighbours: the record layout makes them alike.
-            for (nb, r_ij, r2) in within_support(packed, lists.of(i), r_i, support_sq) {
-                // (W'/r) V_j, then ∇_i W_ij V_j = r_ij (W'/r) V_j.
-                let fv = k.derivative_over_r_inside(r2.sqrt()) * nb.vol;
-                let gwv = r_ij * fv;
-                let (xx, xy, yy) = renormalisation::matrix_pair_symmetric(gwv, r_ij);
-                axx += xx;
-                axy += xy;
-                ayy += yy;
-                raw += gwv * (nb.rho - rho_i);
-            }
-            let a = -Mat2::from_cols(Vec2::new(axx, axy), Vec2::new(axy, ayy));
+            // [`renormalisation::matrix_pair_symmetric`]. One loop for fluid and wall
+            // neighbours: the record layout makes them alike.
+            let s = lanes::gradient_sums(isa, &k, packed, lists.of(i), me);
+            let a = -Mat2::from_cols(Vec2::new(s.xx, s.xy), Vec2::new(s.xy, s.yy));
+            let raw = s.raw;
             let (l, inverted) = renormalisation::correction_matrix(a);
             *grad = l * raw;
             *used = inverted;
@@ -376,6 +366,7 @@ pub fn force_pass(model: &Model, ws: &Workspace, drho: &mut [Real], acc: &mut [V
     let zones = &model.damping[..];
     let support_sq = k.support_sq();
     let packed = &ws.packed;
+    let isa = Isa::detect();
     drho.par_iter_mut()
         .zip(acc.par_iter_mut())
         .enumerate()
@@ -393,21 +384,22 @@ pub fn force_pass(model: &Model, ws: &Workspace, drho: &mut [Real], acc: &mut [V
             //               → force += r_ij fv (α h c0 ρ0 π_ij − (p_i + p_j)), ÷ ρ_i at the end.
             // ψ_ij = (ρ_j − ρ_i) − ½(∇ρ_i + ∇ρ_j)·r_ji = (ρ_j − ρ_i) + (½∇ρ_i + ½∇ρ_j)·r_ij
             // (halving is exact in binary floating point; the records hold ½∇ρ).
-            let mut div = 0.0;
-            let mut diff = 0.0;
-            let mut force = Vec2::ZERO;
+            let own = lanes::ForceOwn {
+                u: u_i,
+                rho: rho_i,
+                p: p_i,
+                half_grad: half_g_i,
+                visc_coef,
+                h2,
+                eos,
+            };
             let list = ws.fluid_neighbors.of(i);
             let split = split_at_walls(list, n);
-            for (nb, r_ij, r2) in within_support(packed, &list[..split], r_i, support_sq) {
-                let fv = k.derivative_over_r_inside(r2.sqrt()) * nb.vol;
-                let gwv = r_ij * fv;
-                let u_ij = u_i - nb.vel;
-                div += u_ij.dot(gwv);
-                let psi = (nb.rho - rho_i) + (half_g_i + nb.half_grad).dot(r_ij);
-                diff += psi * fv;
-                let pi = viscosity::pi_ij(u_ij, r_ij, r2, h2);
-                force += gwv * (visc_coef * pi - (p_i + eos.pressure(nb.rho)));
-            }
+            let lanes::ForceSums {
+                mut div,
+                diff,
+                mut force,
+            } = lanes::force_sums(isa, &k, packed, &list[..split], me, &own);
             for (nb, r_ij, r2) in within_support(packed, &list[split..], r_i, support_sq) {
                 let gwv = r_ij * (k.derivative_over_r_inside(r2.sqrt()) * nb.vol);
                 // Wall velocity is zero in the continuity term (fixed tank); the δ-term runs

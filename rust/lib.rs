@@ -48,6 +48,7 @@ pub mod error;
 pub mod forces;
 pub mod integrator;
 pub mod kernel;
+pub mod lanes;
 pub mod math;
 pub mod neighbors;
 pub mod physics;

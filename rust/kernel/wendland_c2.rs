@@ -103,6 +103,13 @@ impl WendlandC2 {
         -5.0 * self.alpha * t * t * t * self.inv_h * self.inv_h
     }
 
+    /// `(0.5/h, −5 α_D/h²)`: the constants of [`WendlandC2::derivative_over_r_inside`], for
+    /// vectorised copies of it.
+    #[inline(always)]
+    pub fn inside_coefficients(&self) -> (Real, Real) {
+        (self.half_inv_h, self.dw_coef)
+    }
+
     /// `W'(r) / r = −5 α_D (1 − q/2)³ / h²` for a pair already known to lie inside the
     /// support (`r² < 4h²`): no branch, one precomputed coefficient, a dependency chain of
     /// five operations (the neighbour passes' hot path). Equal to
