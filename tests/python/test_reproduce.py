@@ -6,6 +6,10 @@ import json
 import time
 from pathlib import Path
 
+import polars as pl
+import pytest
+from polars.testing import assert_frame_equal
+
 from rsph.reproduce import PAPER_CASES, reproduce
 
 # The coarsest lattice scenarios accept (d/dx = 10) and 0.06 s runs: the 5 cases and 2 x 2 sweep
@@ -14,9 +18,16 @@ from rsph.reproduce import PAPER_CASES, reproduce
 DX, T_END, VALUES = 0.02, 0.06, (1.3, 2.5)
 
 
-def test_reproduce_writes_report_and_reuses_finished_cases(tmp_path: Path) -> None:
-    out = tmp_path / "rep"
-    report = reproduce(dx=DX, out=out, workers=2, _t_end=T_END, _sweep_values=VALUES)
+@pytest.fixture(scope="module")
+def local_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("reproduce") / "rep"
+    reproduce(dx=DX, out=out, workers=2, _t_end=T_END, _sweep_values=VALUES)
+    return out
+
+
+def test_reproduce_writes_report_and_reuses_finished_cases(local_report: Path) -> None:
+    out = local_report
+    report = out / "report.md"
     assert report == out / "report.md"
     text = report.read_text()
     html = (out / "report.html").read_text()
@@ -41,3 +52,37 @@ def test_reproduce_writes_report_and_reuses_finished_cases(tmp_path: Path) -> No
     reproduce(dx=DX, out=out, workers=2, _t_end=T_END, _sweep_values=VALUES)
     assert time.perf_counter() - start < 20
     assert stamps == {c: (out / "cases" / c / "meta.json").stat().st_mtime_ns for c in PAPER_CASES}
+
+
+def _statements(out: Path) -> list[dict[str, object]]:
+    return json.loads((out / "statements.json").read_text())
+
+
+def test_scheduler_gives_the_same_report(local_report: Path, tmp_path: Path) -> None:
+    """`--scheduler ADDRESS`: the cases and sweep cases run on a dask cluster (two worker
+    processes here) and the statements and metrics are those of the local run — bit for bit,
+    as results do not depend on where or on how many threads a case runs."""
+    distributed = pytest.importorskip(
+        "dask.distributed", reason="dask.distributed not installed (pip install 'rsph[cluster]')"
+    )
+    out = tmp_path / "rep-dask"
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        reproduce(
+            dx=DX,
+            out=out,
+            scheduler=cluster.scheduler_address,
+            _t_end=T_END,
+            _sweep_values=VALUES,
+        )
+    assert _statements(out) == _statements(local_report)
+    for family in ("vertical", "horizontal"):
+        name = f"sweep-{family}/summary.parquet"
+        assert_frame_equal(pl.read_parquet(out / name), pl.read_parquet(local_report / name))
+    for case in PAPER_CASES:
+        meta = json.loads((out / "cases" / case / "meta.json").read_text())
+        assert meta["status"] == "finished"
+        energies = f"cases/{case}/energies.parquet"
+        ours, local = (pl.read_parquet(root / energies) for root in (out, local_report))
+        assert_frame_equal(ours, local)
