@@ -42,7 +42,7 @@ OUT = Path(__file__).resolve().parents[2] / "docs" / "figures"
 DAM_BREAK_N = (20, 40, 80)  # H/dx
 MARTIN_MOYCE_N = (20, 40)  # a/dx
 STILL_TANK_DX = 0.04
-SINGLE_DX = (0.02, 0.01)
+DROP_DX = (0.02, 0.01, 0.005)  # single and vertical; 0.005 takes ~30 min per case here
 DPI = 80
 COLOURS = ("tab:blue", "tab:red", "tab:purple")
 SMOOTH = 0.1
@@ -208,28 +208,58 @@ def still_tank() -> None:
     plt.close(fig)
 
 
-def single_drop() -> None:
-    fig, axes = plt.subplots(1, 3, figsize=(10, 3.2), layout="constrained")
-    print("\n## single drop: maxima and their times")
-    print("| dx | max H_c+ | t | max D_c+ (crater) | max H_d+ | t |")
-    print("|---|---|---|---|---|---|")
-    for dx, colour in zip(SINGLE_DX, COLOURS, strict=False):
-        m = rsph.impact_metrics(run_case("single", dx))
-        for ax, name in zip(axes, ("H_c_plus", "D_c_plus", "H_d_frame_plus"), strict=True):
-            ax.plot(m["t"], m[name], color=colour, label=f"dx = {dx} m")
-            ax.set(xlabel="t [s]", title=name.replace("_plus", "⁺"))
+def observed_order(coarse: float, mid: float, fine: float) -> tuple[float, float]:
+    """Observed order ``p = log2(|f_2h − f_h| / |f_h − f_h/2|)`` of three values on grids
+    halved each time, and the Richardson estimate ``f_h/2 + (f_h/2 − f_h) / (2^p − 1)``.
+
+    NaN where the differences change sign (no monotone convergence to measure)."""
+    d1, d2 = mid - coarse, fine - mid
+    if d1 == 0 or d2 == 0 or (d1 > 0) != (d2 > 0):
+        return math.nan, math.nan
+    p = math.log2(abs(d1) / abs(d2))
+    return p, fine + d2 / (2**p - 1)
+
+
+def drop_convergence(case: str) -> None:
+    names = ("H_c_plus", "D_c_crater_plus", "H_d_plus", "H_s_plus")
+    fig, axes = plt.subplots(1, 4, figsize=(13, 3.2), layout="constrained")
+    print(f"\n## {case}: maxima and their times")
+    print("| dx | d/dx | max H_c⁺ | t | max D_c⁺ (crater) | t | max H_d⁺ | t | max H_s⁺ | t |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    maxima: dict[str, list[float]] = {n: [] for n in names}
+    for dx, colour in zip(DROP_DX, COLOURS, strict=True):
+        m = rsph.impact_metrics(run_case(case, dx))
+        for ax, name in zip(axes, names, strict=True):
+            ax.plot(m["t"], m[name], color=colour, lw=1.1, label=f"dx = {dx} m")
+            ax.set(xlabel="t [s]", title=name.replace("_plus", "⁺").replace("_crater", " (crater)"))
             ax.grid(alpha=0.3)
-        i, j = m["H_c_plus"].arg_max(), m["H_d_plus"].arg_max()
-        print(
-            f"| {dx} | {m['H_c_plus'][i]:.3f} | {m['t'][i]:.2f} | "
-            f"{m['D_c_crater_plus'].max():.3f} | {m['H_d_plus'][j]:.3f} | {m['t'][j]:.2f} |"
-        )
+        row = [f"{dx}", f"{0.2 / dx:.0f}"]
+        for name in names:
+            i = m[name].arg_max()
+            maxima[name].append(float(m[name][i]))
+            row += [f"{m[name][i]:.3f}", f"{m['t'][i]:.2f}"]
+        print("| " + " | ".join(row) + " |")
+    print("\n| metric | observed order p | Richardson estimate |")
+    print("|---|---|---|")
+    for name in names:
+        p, extrapolated = observed_order(*maxima[name])
+        print(f"| max {name} | {p:.2f} | {extrapolated:.3f} |")
     axes[0].legend(fontsize=8)
-    fig.savefig(OUT / "validation_single_convergence.png", dpi=DPI)
+    fig.suptitle(f"{case}: convergence of the impact metrics (d/dx = 10, 20, 40)")
+    fig.savefig(OUT / f"validation_{case}_convergence.png", dpi=DPI)
     plt.close(fig)
+
+
+def single_drop() -> None:
+    drop_convergence("single")
+
+
+def vertical_drops() -> None:
+    drop_convergence("vertical")
 
 
 if __name__ == "__main__":
     OUT.mkdir(parents=True, exist_ok=True)
-    for step in sys.argv[1:] or ["dam_break", "martin_moyce", "still_tank", "single_drop"]:
+    steps = ["dam_break", "martin_moyce", "still_tank", "single_drop", "vertical_drops"]
+    for step in sys.argv[1:] or steps:
         globals()[step]()
