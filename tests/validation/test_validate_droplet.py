@@ -4,7 +4,8 @@
 and the solver are mirror-symmetric about x = 1 and neighbour sums run in particle-id order,
 so the gauge's u_x is round-off. ``single`` at dx = 0.02 m against the maxima measured once at
 dx = 0.01 m (``RSPH_VALIDATION_FULL=1`` runs that finer case too and checks the two against
-each other live; dx = 0.005, the paper grade, is beyond a test tier: hours on two cores).
+each other live, and checks dx = 0.01 against the maxima measured once at dx = 0.005, the paper
+grade: 28 min on two cores, too long to run in the tier).
 """
 
 from __future__ import annotations
@@ -28,6 +29,14 @@ FINE = {"H_c_plus": (0.749, 0.58), "D_c_crater_plus": (2.990, 0.58)}
 #: breaks it. (H_d⁺ is not compared: it falls 16 % from dx = 0.02 to 0.01, 1.00 → 0.84, and
 #: two resolutions do not show whether it has converged.)
 BOUND = {"H_c_plus": 0.15, "D_c_crater_plus": 0.08}
+#: Maxima at dx = 0.005 m (run once, 1672 s on two cores; docs/validation.md): the crater
+#: converges (observed order 2.8 for H_c⁺ from the three resolutions), so dx = 0.01 sits
+#: within 1.5 % (H_c⁺ 0.749) and 0.1 % (D_c⁺ 2.990) of it.
+FINEST = {"H_c_plus": (0.760, 0.58), "D_c_crater_plus": (2.993, 0.58)}
+#: Relative bound of dx = 0.01 against dx = 0.005: twice the gap the observed order predicts
+#: from the 0.02 -> 0.01 change (10 % / 2^2.8 ≈ 1.5 % for H_c⁺; D_c⁺ converged faster), so
+#: a change that moves the converged crater by a few percent fails.
+BOUND_FINEST = {"H_c_plus": 0.03, "D_c_crater_plus": 0.02}
 
 
 def test_gauge_ux_is_round_off():
@@ -58,3 +67,11 @@ def test_single_drop_crater_is_near_the_finer_run():
         assert abs(value / ref - 1.0) < BOUND[name], (name, value, ref)
         # the time of deepest crater: within two snapshot intervals (0.02 s each)
         assert abs(t - t_ref) <= 0.04 + 1e-9, (name, t, t_ref)
+
+
+@pytest.mark.skipif(not full(), reason="dx = 0.01 runs in the full tier (RSPH_VALIDATION_FULL=1)")
+def test_single_drop_crater_at_dx_001_is_near_the_paper_grade_run():
+    for name, (value, t) in _maxima(0.01).items():
+        ref, t_ref = FINEST[name]
+        assert abs(value / ref - 1.0) < BOUND_FINEST[name], (name, value, ref)
+        assert abs(t - t_ref) <= 0.02 + 1e-9, (name, t, t_ref)
