@@ -18,7 +18,7 @@ import sys
 import time
 from typing import Any
 
-from . import __version__, scenarios
+from . import __version__, _core, scenarios
 
 __all__ = ["bench", "cli_bench"]
 
@@ -79,6 +79,7 @@ def bench(
         "peak_rss_bytes": peak_rss,
         "rsph_version": __version__,
         "cpu": _cpu_model(),
+        "simd": _core.simd(),
     }
 
 
@@ -92,7 +93,8 @@ def cli_bench(args: argparse.Namespace) -> int:
     print(
         f"rsph bench: case {r['case']}, dx = {r['dx']} m, h = {r['h_factor']} dx, "
         f"{r['threads']} thread(s), {r['particles']} particles "
-        f"({r['fluid_particles']} fluid + {r['wall_particles']} wall), {r['steps']} steps"
+        f"({r['fluid_particles']} fluid + {r['wall_particles']} wall), {r['steps']} steps, "
+        f"{r['simd']} neighbour loops"
     )
     print(
         f"  {r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s "

@@ -121,13 +121,18 @@ def _parser() -> _Parser:
     rp.add_argument("--out", type=Path)
     scheduling(rp)
 
-    b = sub.add_parser("bench", help="time the solver")
-    b.add_argument("--case", default="single")
-    b.add_argument("--dx", type=_positive_float, default=0.005)
-    b.add_argument("--h-factor", type=_positive_float, default=2.0)
-    b.add_argument("--steps", type=_positive_int)
-    b.add_argument("--threads", type=_positive_int)
-    b.add_argument("--json", action="store_true")
+    b = sub.add_parser(
+        "bench",
+        help="time the solver: particle-steps per second, per-stage times, memory",
+        description="Build CASE, take a warm-up of STEPS/5 steps, then time STEPS steps "
+        "(a step = predictor + corrector, two force evaluations).",
+    )
+    b.add_argument("--case", default="single", help="case name (default single)")
+    b.add_argument("--dx", type=_positive_float, default=0.005, help="lattice spacing [m]")
+    b.add_argument("--h-factor", type=_positive_float, default=2.0, help="h / dx (default 2.0)")
+    b.add_argument("--steps", type=_positive_int, help="timed steps (default: 3e7 particle-steps)")
+    b.add_argument("--threads", type=_positive_int, help="solver threads (default: all)")
+    b.add_argument("--json", action="store_true", help="print one JSON object")
     return p
 
 

@@ -347,11 +347,22 @@ fn cluster_labels<'py>(
     Ok(labels.into_pyarray(py))
 }
 
+/// The neighbour-loop implementation this CPU runs: `"avx2"` or `"scalar"` (results are
+/// bitwise the same either way; see `rsph::lanes`).
+#[pyfunction]
+fn simd() -> &'static str {
+    match crate::lanes::Isa::detect() {
+        crate::lanes::Isa::Avx2 => "avx2",
+        crate::lanes::Isa::Scalar => "scalar",
+    }
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add_class::<PySimulation>()?;
     m.add_function(wrap_pyfunction!(cluster_labels, m)?)?;
+    m.add_function(wrap_pyfunction!(simd, m)?)?;
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add("SimulationDiverged", py.get_type::<SimulationDiverged>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -1,0 +1,55 @@
+"""`rsph bench`: the figures it reports are consistent with each other and with the case."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import rsph
+from rsph.cli import main
+
+
+def test_bench_json_reports_consistent_figures(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["bench", "--case", "single", "--dx", "0.02", "--steps", "6", "--threads", "1"]
+    assert main([*argv, "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    sim = rsph.scenarios.get("single", dx=0.02).build(threads=1)
+    assert (r["case"], r["dx"], r["h_factor"], r["threads"], r["steps"]) == (
+        "single",
+        0.02,
+        2.0,
+        1,
+        6,
+    )
+    assert r["fluid_particles"] == sim.n_fluid and r["wall_particles"] == sim.n_wall
+    assert r["particles"] == r["fluid_particles"] + r["wall_particles"]
+    # all particles over wall time, and fluid only: the same wall time, so the ratio is exact
+    assert r["particle_steps_per_s"] == pytest.approx(r["particles"] * 6 / r["wall_time_s"])
+    ratio = r["fluid_particle_steps_per_s"] / r["particle_steps_per_s"]
+    assert ratio == pytest.approx(r["fluid_particles"] / r["particles"])
+    stages = r["stage_seconds"]
+    assert set(stages) == {"neighbors", "walls", "gradient", "forces", "integration"}
+    assert all(v >= 0 for v in stages.values())
+    # the stages are timed inside the step loop, so they cannot exceed its wall time
+    assert sum(stages.values()) <= r["wall_time_s"] * 1.01
+    # the Verlet list (≈ 60 × 4 B), the 64-byte record and the state are in the solver's heap
+    assert 150 < r["bytes_per_particle"] < 1500
+    assert r["heap_bytes"] == pytest.approx(r["bytes_per_particle"] * r["particles"])
+    assert r["peak_rss_bytes"] > r["heap_bytes"]
+    assert r["simd"] in {"avx2", "scalar"}
+    assert r["warmup_steps"] >= 5 and r["simulated_time_s"] > 0
+
+
+def test_bench_human_readable(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--dx", "0.02", "--steps", "3", "--h-factor", "1.3"]) == 0
+    out = capsys.readouterr().out
+    assert "h = 1.3 dx" in out and "M particle-steps/s" in out and "B/particle" in out
+    for stage in ("neighbors", "walls", "gradient", "forces", "integration"):
+        assert stage in out
+
+
+def test_bench_rejects_an_unknown_case(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--case", "nope", "--dx", "0.02", "--steps", "3"]) != 0
+    err = capsys.readouterr().err
+    assert "nope" in err
