@@ -502,7 +502,7 @@ def evaluate(folders: dict[str, Path], sweeps: dict[str, Path]) -> list[Statemen
         ("vertical", lambda: _vertical(folders["vertical"], folders["single"])),
         ("horizontal", lambda: _horizontal(folders["horizontal"])),
         ("rhombus", lambda: _rhombus(folders["rhombus"])),
-        ("sweeps", lambda: _sweeps(sweeps)),
+        ("sweeps", lambda: _sweeps(sweeps) if sweeps else []),
     ]
     for _, step in steps:
         rows.extend(step())
@@ -579,6 +579,14 @@ def write_report(
         f"Statements: {agreed} agreed, {disagreed} disagreed, "
         f"{len(rows) - agreed - disagreed} not measured.",
         "",
+    ]
+    if not sweeps:
+        lines += [
+            "**The sweeps were not run (`--no-sweeps`)**: the eight statements of Figs. 6 and 7 "
+            "are left out of the table below.",
+            "",
+        ]
+    lines += [
         "## Statements of the paper (SPEC §4)",
         "",
         _table_md(rows),
@@ -601,6 +609,8 @@ def write_report(
         ("Fig. 6", "vertical", "fig6_vertical.png"),
         ("Fig. 7", "horizontal", "fig7_horizontal.png"),
     ):
+        if family not in sweeps:
+            continue
         f = (sweeps[family] / name).resolve()
         lines += [f"### {fig} — {family} sweep", ""]
         if f.exists():

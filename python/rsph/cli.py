@@ -8,7 +8,7 @@
     rsph plot RUN_DIR
     rsph sweep vertical|horizontal --values 1.3,1.6 [--h-plus X] [--dx DX] [--t-end T]
                   --out DIR [--workers N | --scheduler ADDRESS]
-    rsph reproduce [--dx DX] [--out DIR] [--workers N | --scheduler ADDRESS]
+    rsph reproduce [--dx DX] [--out DIR] [--no-sweeps] [--workers N | --scheduler ADDRESS]
     rsph bench [--case single] [--dx 0.005] [--h-factor 2.0] [--steps N] [--threads N] [--json]
 
 A ``--config`` file holds scenario fields (see :class:`rsph.scenarios.Scenario`), optionally
@@ -117,8 +117,14 @@ def _parser() -> _Parser:
     scheduling(s)
 
     rp = sub.add_parser("reproduce", help="run every case and sweep of the paper")
-    rp.add_argument("--dx", type=_positive_float)
-    rp.add_argument("--out", type=Path)
+    rp.add_argument("--dx", type=_positive_float, help="lattice spacing [m] (default 0.02)")
+    rp.add_argument("--out", type=Path, help="output folder (default reproduce/)")
+    rp.add_argument(
+        "--no-sweeps",
+        action="store_true",
+        help="run the five named cases only (the sweeps are 10 more runs); "
+        "the sweep statements are then not measured",
+    )
     scheduling(rp)
 
     b = sub.add_parser(

@@ -83,6 +83,7 @@ def reproduce(
     workers: int = 2,
     scheduler: str | None = None,
     *,
+    sweeps: bool = True,
     _t_end: float | None = None,
     _sweep_values: Sequence[float] = SWEEP_VALUES,
 ) -> Path:
@@ -94,6 +95,8 @@ def reproduce(
         workers: threads for the named cases, local processes for the sweeps.
         scheduler: a ``dask.distributed`` scheduler address: cases and sweep cases run there
             (its workers must see ``out``).
+        sweeps: run the two sweeps (ten more runs); without them the report measures the
+            named cases' statements only and says which statements it left out.
         _t_end: end time of every run instead of the cases' own (tests only).
         _sweep_values: the spacings of both sweeps (tests only).
 
@@ -108,8 +111,8 @@ def reproduce(
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     folders = _run_cases(dx, _t_end, out, workers, scheduler)
-    sweeps: dict[str, Path] = {}
-    for family in ("vertical", "horizontal"):
+    sweep_folders: dict[str, Path] = {}
+    for family in ("vertical", "horizontal") if sweeps else ():
         folder = out / f"sweep-{family}"
         sweep(
             family,
@@ -120,8 +123,8 @@ def reproduce(
             workers=workers,
             scheduler=scheduler,
         )
-        sweeps[family] = folder
-    rows = evaluate(folders, sweeps)
+        sweep_folders[family] = folder
+    rows = evaluate(folders, sweep_folders)
     info: dict[str, Any] = {
         "dx": dx,
         "command": " ".join(["rsph", "reproduce", *sys.argv[2:]])
@@ -130,7 +133,7 @@ def reproduce(
         "wall_time_s": time.perf_counter() - start,
         "t_end": _t_end,
     }
-    return write_report(out, folders, sweeps, rows, info)
+    return write_report(out, folders, sweep_folders, rows, info)
 
 
 def cli_reproduce(args: argparse.Namespace) -> int:
@@ -140,7 +143,13 @@ def cli_reproduce(args: argparse.Namespace) -> int:
     workers = 2 if args.workers is None else int(args.workers)
     start = time.perf_counter()
     try:
-        report = reproduce(dx=dx, out=out, workers=workers, scheduler=args.scheduler)
+        report = reproduce(
+            dx=dx,
+            out=out,
+            workers=workers,
+            scheduler=args.scheduler,
+            sweeps=not getattr(args, "no_sweeps", False),
+        )
     except (ValueError, RuntimeError) as exc:
         print(f"rsph reproduce: {exc}", file=sys.stderr)
         return 2

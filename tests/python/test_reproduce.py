@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from pathlib import Path
 
@@ -86,3 +87,15 @@ def test_scheduler_gives_the_same_report(local_report: Path, tmp_path: Path) -> 
         energies = f"cases/{case}/energies.parquet"
         ours, local = (pl.read_parquet(root / energies) for root in (out, local_report))
         assert_frame_equal(ours, local)
+
+
+def test_no_sweeps_reports_the_named_cases_only(local_report: Path, tmp_path: Path) -> None:
+    out = tmp_path / "rep-named"
+    shutil.copytree(local_report / "cases", out / "cases")  # reused, as a stopped run would be
+    report = reproduce(dx=DX, out=out, sweeps=False, _t_end=T_END, _sweep_values=VALUES)
+    assert not (out / "sweep-vertical").exists() and not (out / "sweep-horizontal").exists()
+    local = [s for s in _statements(local_report) if "sweep" not in str(s["case"])]
+    assert _statements(out) == local
+    text = report.read_text()
+    assert "--no-sweeps" in text and "Fig. 6 — vertical sweep" not in text
+    assert "| Fig. 1 | single |" in text
