@@ -212,12 +212,13 @@ def observed_order(coarse: float, mid: float, fine: float) -> tuple[float, float
     """Observed order ``p = log2(|f_2h − f_h| / |f_h − f_h/2|)`` of three values on grids
     halved each time, and the Richardson estimate ``f_h/2 + (f_h/2 − f_h) / (2^p − 1)``.
 
-    NaN where the differences change sign (no monotone convergence to measure)."""
+    NaN where the differences change sign (no monotone convergence to measure); no estimate
+    where they grow (p ≤ 0: not in the asymptotic range)."""
     d1, d2 = mid - coarse, fine - mid
     if d1 == 0 or d2 == 0 or (d1 > 0) != (d2 > 0):
         return math.nan, math.nan
     p = math.log2(abs(d1) / abs(d2))
-    return p, fine + d2 / (2**p - 1)
+    return p, (fine + d2 / (2**p - 1)) if p > 0 else math.nan
 
 
 def drop_convergence(case: str) -> None:
