@@ -1,0 +1,316 @@
+//! Speed half of the f32/f64 decision (`docs/performance.md`, *Precision*): the force pass's
+//! fluid sums of every particle of the single-drop case, once with the solver's f64 AVX2 loop
+//! (`rsph::lanes::force_sums`) and once with an f32 AVX2 loop written here for the
+//! measurement only — 8 list entries per vector, 32-byte records, terms accumulated in f64
+//! lane by lane, the same formulas and masking. It is an experiment, not a solver path: the
+//! f32 loop is not used by `rsph`.
+//!
+//! `RSPH_DX` (0.005), `RSPH_H` (2.0), `RSPH_REPS` (20). One thread. Prints ns per particle
+//! for both, their ratio, and the largest relative difference of the sums (how far f32 moves
+//! them).
+mod common;
+use common::single_drop;
+use rsph::forces::Packed;
+use rsph::kernel::WendlandC2;
+use rsph::lanes::{self, ForceOwn, Isa};
+use rsph::neighbors::{CellList, NeighborLists};
+use rsph::physics::equation_of_state::LinearEos;
+use rsph::{Real, Vec2};
+use std::hint::black_box;
+use std::time::Instant;
+
+/// The f32 record: what a neighbour contributes, in one 32-byte row.
+#[derive(Clone, Copy, Default)]
+#[repr(C, align(32))]
+struct Packed32 {
+    f: [f32; 8], // x, y, vx, vy, ½gx, ½gy, rho, vol
+}
+
+#[cfg(target_arch = "x86_64")]
+mod f32x8 {
+    use super::Packed32;
+    use std::arch::x86_64::*;
+
+    /// Constants of the pair terms, as f32.
+    pub struct Own32 {
+        pub r: [f32; 2],
+        pub u: [f32; 2],
+        pub half_grad: [f32; 2],
+        pub rho: f32,
+        pub p: f32,
+        pub c0sq: f32,
+        pub rho0: f32,
+        pub visc_coef: f32,
+        pub eps_h2: f32,
+        pub half_inv_h: f32,
+        pub dw_coef: f32,
+        pub support_sq: f32,
+    }
+
+    #[inline(always)]
+    unsafe fn transpose8(r: [__m256; 8]) -> [__m256; 8] {
+        let t0 = _mm256_unpacklo_ps(r[0], r[1]);
+        let t1 = _mm256_unpackhi_ps(r[0], r[1]);
+        let t2 = _mm256_unpacklo_ps(r[2], r[3]);
+        let t3 = _mm256_unpackhi_ps(r[2], r[3]);
+        let t4 = _mm256_unpacklo_ps(r[4], r[5]);
+        let t5 = _mm256_unpackhi_ps(r[4], r[5]);
+        let t6 = _mm256_unpacklo_ps(r[6], r[7]);
+        let t7 = _mm256_unpackhi_ps(r[6], r[7]);
+        let s0 = _mm256_shuffle_ps::<0x44>(t0, t2);
+        let s1 = _mm256_shuffle_ps::<0xEE>(t0, t2);
+        let s2 = _mm256_shuffle_ps::<0x44>(t1, t3);
+        let s3 = _mm256_shuffle_ps::<0xEE>(t1, t3);
+        let s4 = _mm256_shuffle_ps::<0x44>(t4, t6);
+        let s5 = _mm256_shuffle_ps::<0xEE>(t4, t6);
+        let s6 = _mm256_shuffle_ps::<0x44>(t5, t7);
+        let s7 = _mm256_shuffle_ps::<0xEE>(t5, t7);
+        [
+            _mm256_permute2f128_ps::<0x20>(s0, s4),
+            _mm256_permute2f128_ps::<0x20>(s1, s5),
+            _mm256_permute2f128_ps::<0x20>(s2, s6),
+            _mm256_permute2f128_ps::<0x20>(s3, s7),
+            _mm256_permute2f128_ps::<0x31>(s0, s4),
+            _mm256_permute2f128_ps::<0x31>(s1, s5),
+            _mm256_permute2f128_ps::<0x31>(s2, s6),
+            _mm256_permute2f128_ps::<0x31>(s3, s7),
+        ]
+    }
+
+    /// `[div, diff, force.x, force.y]`, summed in f64 in list order.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn force_sums(recs: &[Packed32], list: &[u32], o: &Own32) -> [f64; 4] {
+        let s = _mm256_set1_ps;
+        let (rix, riy) = (s(o.r[0]), s(o.r[1]));
+        let (uix, uiy) = (s(o.u[0]), s(o.u[1]));
+        let (hgx, hgy) = (s(o.half_grad[0]), s(o.half_grad[1]));
+        let mut acc = _mm256_setzero_pd();
+        let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        for chunk in list.chunks(8) {
+            let n = chunk.len();
+            let rows: [__m256; 8] = std::array::from_fn(|l| {
+                let j = chunk[if l < n { l } else { 0 }] as usize;
+                _mm256_load_ps(recs[j].f.as_ptr())
+            });
+            let valid = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(n as i32), lanes));
+            let [x, y, vx, vy, gx, gy, rho, vol] = transpose8(rows);
+            let rx = _mm256_sub_ps(rix, x);
+            let ry = _mm256_sub_ps(riy, y);
+            let r2 = _mm256_add_ps(_mm256_mul_ps(rx, rx), _mm256_mul_ps(ry, ry));
+            let t = _mm256_sub_ps(s(1.0), _mm256_mul_ps(_mm256_sqrt_ps(r2), s(o.half_inv_h)));
+            let f = _mm256_mul_ps(s(o.dw_coef), _mm256_mul_ps(_mm256_mul_ps(t, t), t));
+            let inside = _mm256_cmp_ps::<_CMP_LT_OQ>(r2, s(o.support_sq));
+            let fv = _mm256_and_ps(_mm256_mul_ps(f, vol), _mm256_and_ps(inside, valid));
+            let wx = _mm256_mul_ps(rx, fv);
+            let wy = _mm256_mul_ps(ry, fv);
+            let ux = _mm256_sub_ps(uix, vx);
+            let uy = _mm256_sub_ps(uiy, vy);
+            let div = _mm256_add_ps(_mm256_mul_ps(ux, wx), _mm256_mul_ps(uy, wy));
+            let dot = _mm256_add_ps(
+                _mm256_mul_ps(_mm256_add_ps(hgx, gx), rx),
+                _mm256_mul_ps(_mm256_add_ps(hgy, gy), ry),
+            );
+            let psi = _mm256_add_ps(_mm256_sub_ps(rho, s(o.rho)), dot);
+            let diff = _mm256_mul_ps(psi, fv);
+            let pi = _mm256_div_ps(
+                _mm256_add_ps(_mm256_mul_ps(ux, rx), _mm256_mul_ps(uy, ry)),
+                _mm256_add_ps(r2, s(o.eps_h2)),
+            );
+            let p_j = _mm256_mul_ps(s(o.c0sq), _mm256_sub_ps(rho, s(o.rho0)));
+            let sc = _mm256_sub_ps(
+                _mm256_mul_ps(s(o.visc_coef), pi),
+                _mm256_add_ps(s(o.p), p_j),
+            );
+            let fx = _mm256_mul_ps(wx, sc);
+            let fy = _mm256_mul_ps(wy, sc);
+            // Lane quadruples [div, diff, fx, fy], then f64 sums in list order.
+            let u0 = _mm256_unpacklo_ps(div, diff);
+            let u1 = _mm256_unpackhi_ps(div, diff);
+            let u2 = _mm256_unpacklo_ps(fx, fy);
+            let u3 = _mm256_unpackhi_ps(fx, fy);
+            let v = [
+                _mm256_shuffle_ps::<0x44>(u0, u2),
+                _mm256_shuffle_ps::<0xEE>(u0, u2),
+                _mm256_shuffle_ps::<0x44>(u1, u3),
+                _mm256_shuffle_ps::<0xEE>(u1, u3),
+            ];
+            for q in v {
+                acc = _mm256_add_pd(acc, _mm256_cvtps_pd(_mm256_castps256_ps128(q)));
+            }
+            for q in v {
+                acc = _mm256_add_pd(acc, _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(q)));
+            }
+        }
+        let mut out = [0.0; 4];
+        _mm256_storeu_pd(out.as_mut_ptr(), acc);
+        out
+    }
+}
+
+fn main() {
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        println!("precision bench: x86-64 only");
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if Isa::detect() != Isa::Avx2 {
+            println!("precision bench: needs AVX2");
+            return;
+        }
+        let env = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.to_string());
+        let dx: Real = env("RSPH_DX", "0.005").parse().unwrap();
+        let hf: Real = env("RSPH_H", "2.0").parse().unwrap();
+        let reps: usize = env("RSPH_REPS", "20").parse().unwrap();
+        let sim = single_drop(dx, hf, 1);
+        let h = sim.params().h();
+        let k = WendlandC2::new(h);
+        let eos = LinearEos {
+            c0: sim.params().c0,
+            rho0: sim.params().rho0,
+        };
+        // Records: fluid from the solver's state, walls at rest at ρ0; a smooth, nonzero
+        // density gradient so that every term is exercised.
+        let (pos, vel, rho, mass) = (
+            sim.positions(),
+            sim.velocities(),
+            sim.densities(),
+            sim.masses(),
+        );
+        let mut recs: Vec<Packed> = (0..pos.len())
+            .map(|i| Packed {
+                pos: pos[i],
+                vel: vel[i],
+                half_grad: Vec2::new(0.3, -4.9),
+                rho: rho[i],
+                vol: mass[i] / rho[i],
+            })
+            .collect();
+        recs.extend(sim.wall_positions().iter().map(|&p| Packed {
+            pos: p,
+            rho: eos.rho0,
+            vol: dx * dx,
+            ..Default::default()
+        }));
+        let all: Vec<Vec2> = recs.iter().map(|r| r.pos).collect();
+        let n_fluid = pos.len();
+        let radius = k.support() * 1.1; // the solver's Verlet radius (skin 0.1 · 2h)
+        let lo = all.iter().fold(Vec2::splat(Real::MAX), |a, p| a.min(*p)) - Vec2::splat(radius);
+        let hi = all.iter().fold(Vec2::splat(Real::MIN), |a, p| a.max(*p)) + Vec2::splat(radius);
+        let mut cells = CellList::new(lo, hi, radius);
+        cells.build(&all);
+        let mut lists = NeighborLists::default();
+        lists.rebuild_with(
+            &cells,
+            &all,
+            n_fluid,
+            |i| all[i],
+            radius,
+            |i, j| j as usize != i,
+            |j| j,
+        );
+        let recs32: Vec<Packed32> = recs
+            .iter()
+            .map(|r| Packed32 {
+                f: [
+                    r.pos.x as f32,
+                    r.pos.y as f32,
+                    r.vel.x as f32,
+                    r.vel.y as f32,
+                    r.half_grad.x as f32,
+                    r.half_grad.y as f32,
+                    r.rho as f32,
+                    r.vol as f32,
+                ],
+            })
+            .collect();
+        let visc_coef = 0.02 * h * eos.c0 * eos.rho0;
+        let (half_inv_h, dw_coef) = k.inside_coefficients();
+
+        let run64 = || {
+            let mut sink = 0.0;
+            for i in 0..n_fluid {
+                let me = &recs[i];
+                let own = ForceOwn {
+                    u: me.vel,
+                    rho: me.rho,
+                    p: eos.pressure(me.rho),
+                    half_grad: me.half_grad,
+                    visc_coef,
+                    h2: h * h,
+                    eos,
+                };
+                let s = lanes::force_sums(Isa::Avx2, &k, &recs, lists.of(i), me, &own);
+                sink += s.div + s.diff + s.force.x + s.force.y;
+            }
+            black_box(sink)
+        };
+        let own32 = |i: usize| {
+            let me = &recs[i];
+            f32x8::Own32 {
+                r: [me.pos.x as f32, me.pos.y as f32],
+                u: [me.vel.x as f32, me.vel.y as f32],
+                half_grad: [me.half_grad.x as f32, me.half_grad.y as f32],
+                rho: me.rho as f32,
+                p: eos.pressure(me.rho) as f32,
+                c0sq: (eos.c0 * eos.c0) as f32,
+                rho0: eos.rho0 as f32,
+                visc_coef: visc_coef as f32,
+                eps_h2: (0.01 * h * h) as f32,
+                half_inv_h: half_inv_h as f32,
+                dw_coef: dw_coef as f32,
+                support_sq: k.support_sq() as f32,
+            }
+        };
+        let run32 = || {
+            let mut sink = 0.0;
+            for i in 0..n_fluid {
+                // SAFETY: AVX2 was detected above.
+                let s = unsafe { f32x8::force_sums(&recs32, lists.of(i), &own32(i)) };
+                sink += s[0] + s[1] + s[2] + s[3];
+            }
+            black_box(sink)
+        };
+        // How far f32 moves the sums: max over particles of |Δ| / Σ|terms| (scale of a sum).
+        let mut worst: Real = 0.0;
+        for i in 0..n_fluid {
+            let me = &recs[i];
+            let own = ForceOwn {
+                u: me.vel,
+                rho: me.rho,
+                p: eos.pressure(me.rho),
+                half_grad: me.half_grad,
+                visc_coef,
+                h2: h * h,
+                eos,
+            };
+            let a = lanes::force_sums(Isa::Avx2, &k, &recs, lists.of(i), me, &own);
+            // SAFETY: AVX2 was detected above.
+            let b = unsafe { f32x8::force_sums(&recs32, lists.of(i), &own32(i)) };
+            let scale = a.force.length().max(1.0);
+            worst = worst.max((Vec2::new(b[2], b[3]) - a.force).length() / scale);
+        }
+        run64();
+        run32();
+        let mut best = [f64::MAX; 2];
+        for _ in 0..reps {
+            let t = Instant::now();
+            run64();
+            best[0] = best[0].min(t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            run32();
+            best[1] = best[1].min(t.elapsed().as_secs_f64());
+        }
+        let per = |s: f64| s / n_fluid as f64 * 1e9;
+        println!(
+            "dx={dx} h/dx={hf} fluid={n_fluid} list entries/particle={:.1}: force-pass fluid sums, best of {reps}: \
+             f64 AVX2 {:.1} ns/particle, f32 AVX2 {:.1} ns/particle, f32 speed-up {:.2}x; \
+             max |Δ force sum| / max(|force sum|, 1) = {worst:.2e}",
+            lists.total_pairs() as f64 / n_fluid as f64,
+            per(best[0]),
+            per(best[1]),
+            best[0] / best[1],
+        );
+    }
+}
