@@ -1,12 +1,15 @@
 //! Neighbour sums of the two fluid passes ([`crate::forces`]), four list entries at a time.
 //!
-//! The pair terms are the same functions as in the scalar loops ([`gradient_pair`],
-//! [`force_pair`]); what changes is only how they are scheduled. A particle's Verlet list is
-//! walked in chunks of [`LANES`] entries; each chunk's terms are computed side by side (the
-//! compiler turns the straight-line lane code into SIMD: AVX2 where the CPU has it, chosen
-//! once at run time; SSE2/NEON otherwise), with `(W'/r) V_j` set to zero for entries outside
-//! the support; then the terms are added to the particle's sums **one after the other, in list
-//! order**, exactly as the scalar loop adds them.
+//! Two implementations of the same sums, chosen once per pass by [`Isa::detect`]:
+//! - scalar ([`gradient_sums_scalar`], [`force_sums_scalar`]): one entry at a time, skipping
+//!   entries outside the support, with the pair terms [`gradient_pair`] and [`force_pair`];
+//! - AVX2 (x86-64 CPUs that have it, detected at run time): the same formulas written with
+//!   4-wide intrinsics, operation for operation. A particle's Verlet list is walked in chunks
+//!   of [`LANES`] entries; the four records are loaded and transposed into per-field vectors,
+//!   the terms are computed side by side with `(W'/r) V_j` set to zero for entries outside
+//!   the support, then added to the particle's sums **one after the other, in list order**,
+//!   exactly as the scalar loop adds them. The 0–3 entries after the last full chunk go
+//!   through the scalar loop.
 //!
 //! That keeps the results bitwise equal to the scalar loop that skips out-of-support entries:
 //! every term of an in-support pair is the same IEEE operations on the same operands (no FMA
