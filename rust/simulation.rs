@@ -23,6 +23,7 @@ use crate::neighbors::CellList;
 use crate::physics::damping::DampingZone;
 use crate::physics::energy;
 use crate::physics::equation_of_state::LinearEos;
+use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
 /// Allowed range of `h_factor = h/dx`.
@@ -552,7 +553,10 @@ impl Simulation {
         });
         self.time += dt;
         self.n_steps += 1;
-        if let Some((i, kind)) = self.check_state() {
+        let t0 = Instant::now();
+        let failed = self.check_state();
+        self.stage_times.integration += t0.elapsed().as_secs_f64();
+        if let Some((i, kind)) = failed {
             return self.fail(i, kind);
         }
         let pool = &self.pool;
@@ -570,9 +574,13 @@ impl Simulation {
         });
         let t0 = Instant::now();
         self.dt = self.compute_dt();
-        if let Some(i) =
-            (0..self.slots.len()).find(|&id| !self.acc[self.slots[id] as usize].is_finite())
-        {
+        let (acc, slots) = (&self.acc, &self.slots);
+        let non_finite = self.pool.install(|| {
+            (0..slots.len())
+                .into_par_iter()
+                .find_first(|&id| !acc[slots[id] as usize].is_finite())
+        });
+        if let Some(i) = non_finite {
             return self.fail(
                 i,
                 DivergenceKind::NonFinite {
@@ -631,10 +639,13 @@ impl Simulation {
     }
 
     /// First fluid particle (in id order) that violates a divergence criterion; returns its id.
+    /// The first particle (in id order) whose state is non-finite, outside the density band or
+    /// outside the domain. Parallel, and deterministic: `find_map_first` returns the
+    /// lowest id that fails, whatever the thread count.
     fn check_state(&self) -> Option<(usize, DivergenceKind)> {
         let (lo, hi) = self.params.density_band;
         let d = self.domain;
-        for i in 0..self.pos.len() {
+        let check = |i: usize| {
             let slot = self.slots[i] as usize;
             let (p, v, r) = (self.pos[slot], self.vel[slot], self.rho[slot]);
             if !p.is_finite() {
@@ -666,8 +677,10 @@ impl Simulation {
                     },
                 ));
             }
-        }
-        None
+            None
+        };
+        self.pool
+            .install(|| (0..self.pos.len()).into_par_iter().find_map_first(check))
     }
 
     /// Advances `n` steps.
