@@ -265,6 +265,13 @@ impl NeighborLists {
             self.offsets[k] += self.offsets[k - 1];
         }
         let total = self.offsets[n_query] as usize;
+        if total > self.indices.capacity() {
+            // Grow by 1/16 beyond what is needed, not by `Vec`'s doubling: the list is the
+            // largest buffer (≈ 60 × 4 B per particle at h = 2 dx), and pair counts creep up
+            // by a few percent in an impact, which doubling would turn into +240 B/particle.
+            self.indices
+                .reserve_exact(total + total / 16 - self.indices.len());
+        }
         self.indices.resize(total, 0);
         // Split `indices` into one disjoint slice per block of queries.
         let offsets = &self.offsets;
