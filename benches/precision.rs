@@ -228,20 +228,22 @@ fn main() {
         let visc_coef = 0.02 * h * eos.c0 * eos.rho0;
         let (half_inv_h, dw_coef) = k.inside_coefficients();
 
+        let own64 = |i: usize| {
+            let me = &recs[i];
+            ForceOwn {
+                u: me.vel,
+                rho: me.rho,
+                p: eos.pressure(me.rho),
+                half_grad: me.half_grad,
+                visc_coef,
+                h2: h * h,
+                eos,
+            }
+        };
         let run64 = || {
             let mut sink = 0.0;
             for i in 0..n_fluid {
-                let me = &recs[i];
-                let own = ForceOwn {
-                    u: me.vel,
-                    rho: me.rho,
-                    p: eos.pressure(me.rho),
-                    half_grad: me.half_grad,
-                    visc_coef,
-                    h2: h * h,
-                    eos,
-                };
-                let s = lanes::force_sums(Isa::Avx2, &k, &recs, lists.of(i), me, &own);
+                let s = lanes::force_sums(Isa::Avx2, &k, &recs, lists.of(i), &recs[i], &own64(i));
                 sink += s.div + s.diff + s.force.x + s.force.y;
             }
             black_box(sink)
@@ -275,17 +277,7 @@ fn main() {
         // How far f32 moves the sums: max over particles of |Δ| / Σ|terms| (scale of a sum).
         let mut worst: Real = 0.0;
         for i in 0..n_fluid {
-            let me = &recs[i];
-            let own = ForceOwn {
-                u: me.vel,
-                rho: me.rho,
-                p: eos.pressure(me.rho),
-                half_grad: me.half_grad,
-                visc_coef,
-                h2: h * h,
-                eos,
-            };
-            let a = lanes::force_sums(Isa::Avx2, &k, &recs, lists.of(i), me, &own);
+            let a = lanes::force_sums(Isa::Avx2, &k, &recs, lists.of(i), &recs[i], &own64(i));
             // SAFETY: AVX2 was detected above.
             let b = unsafe { f32x8::force_sums(&recs32, lists.of(i), &own32(i)) };
             let scale = a.force.length().max(1.0);

@@ -21,7 +21,7 @@
 
 use crate::boundary::adami::{Extrapolation, WallSlip};
 use crate::kernel::WendlandC2;
-use crate::lanes::{self, Isa};
+use crate::lanes::{self, within_support, Isa};
 use crate::math::{Mat2, Real, Vec2};
 use crate::neighbors::{CellList, NeighborLists};
 use crate::physics::damping::{self, DampingZone};
@@ -264,25 +264,6 @@ impl Workspace {
             + self.fluid_neighbors.heap_bytes()
             + self.wall_neighbors.heap_bytes()
     }
-}
-
-/// The neighbours in `list` that lie inside the support of a particle at `r_i`, in list
-/// order, with `r_ij = r_i − r_j` and `|r_ij|²`. The one place where the passes drop the
-/// Verlet skin's out-of-support entries (so the summed set does not depend on when the lists
-/// were built).
-#[inline(always)]
-fn within_support<'a>(
-    records: &'a [Packed],
-    list: &'a [u32],
-    r_i: Vec2,
-    support_sq: Real,
-) -> impl Iterator<Item = (&'a Packed, Vec2, Real)> + 'a {
-    list.iter().filter_map(move |&j| {
-        let nb = &records[j as usize];
-        let r_ij = r_i - nb.pos;
-        let r2 = r_ij.length_squared();
-        (r2 < support_sq).then_some((nb, r_ij, r2))
-    })
 }
 
 /// Index in a sorted list where wall neighbours (indices ≥ `n`) begin.

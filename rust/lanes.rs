@@ -120,6 +120,25 @@ impl ForceSums {
     }
 }
 
+/// The neighbours in `list` that lie inside the support of a particle at `r_i`, in list
+/// order, with `r_ij = r_i − r_j` and `|r_ij|²`. The one place where the passes drop the
+/// Verlet skin's out-of-support entries (so the summed set does not depend on when the lists
+/// were built).
+#[inline(always)]
+pub fn within_support<'a>(
+    records: &'a [Packed],
+    list: &'a [u32],
+    r_i: Vec2,
+    support_sq: Real,
+) -> impl Iterator<Item = (&'a Packed, Vec2, Real)> + 'a {
+    list.iter().filter_map(move |&j| {
+        let nb = &records[j as usize];
+        let r_ij = r_i - nb.pos;
+        let r2 = r_ij.length_squared();
+        (r2 < support_sq).then_some((nb, r_ij, r2))
+    })
+}
+
 /// Scalar gradient sums: skips out-of-support entries (the reference).
 #[inline(always)]
 pub fn gradient_sums_scalar(
@@ -142,15 +161,9 @@ fn gradient_tail(
     me: &Packed,
     s: &mut GradientSums,
 ) {
-    let support_sq = k.support_sq();
-    for &j in list {
-        let nb = &records[j as usize];
-        let r_ij = me.pos - nb.pos;
-        let r2 = r_ij.length_squared();
-        if r2 < support_sq {
-            let fv = k.derivative_over_r_inside(r2.sqrt()) * nb.vol;
-            s.add(gradient_pair(r_ij, fv, nb.rho - me.rho));
-        }
+    for (nb, r_ij, r2) in within_support(records, list, me.pos, k.support_sq()) {
+        let fv = k.derivative_over_r_inside(r2.sqrt()) * nb.vol;
+        s.add(gradient_pair(r_ij, fv, nb.rho - me.rho));
     }
 }
 
@@ -178,15 +191,9 @@ fn force_tail(
     own: &ForceOwn,
     s: &mut ForceSums,
 ) {
-    let support_sq = k.support_sq();
-    for &j in list {
-        let nb = &records[j as usize];
-        let r_ij = me.pos - nb.pos;
-        let r2 = r_ij.length_squared();
-        if r2 < support_sq {
-            let fv = k.derivative_over_r_inside(r2.sqrt()) * nb.vol;
-            s.add(force_pair(own, nb, r_ij, r2, fv));
-        }
+    for (nb, r_ij, r2) in within_support(records, list, me.pos, k.support_sq()) {
+        let fv = k.derivative_over_r_inside(r2.sqrt()) * nb.vol;
+        s.add(force_pair(own, nb, r_ij, r2, fv));
     }
 }
 
