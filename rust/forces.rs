@@ -16,8 +16,8 @@
 //! line; walls follow the fluid in the same array with `u = ũ_w`, `ρ = ρ_w`, `V = dx²`.
 //! Pressure is recomputed from density (`p = c0² (ρ − ρ0)`, one multiply–add) instead of being
 //! stored. Neighbour lists ([`crate::neighbors::NeighborLists`]) are Verlet lists with a skin,
-//! sorted by index: fluid neighbours come first, walls (indices ≥ N) last, so each pass runs
-//! two branch-free loops.
+//! sorted by particle id: fluid neighbours come first, walls (keys ≥ N) last. The fluid sums
+//! of passes 2 and 3 run in [`crate::lanes`] (AVX2 or scalar, bitwise the same).
 
 use crate::boundary::adami::{Extrapolation, WallSlip};
 use crate::kernel::WendlandC2;
