@@ -23,7 +23,7 @@ use crate::forces::Packed;
 use crate::kernel::WendlandC2;
 use crate::math::{Real, Vec2};
 use crate::physics::equation_of_state::LinearEos;
-use crate::physics::viscosity;
+use crate::physics::{renormalisation, viscosity};
 
 /// List entries processed side by side.
 pub const LANES: usize = 4;
@@ -47,7 +47,8 @@ pub struct GradientSums {
 #[inline(always)]
 pub fn gradient_pair(r_ij: Vec2, fv: Real, drho: Real) -> (Real, Real, Real, Vec2) {
     let gwv = r_ij * fv;
-    (gwv.x * r_ij.x, gwv.x * r_ij.y, gwv.y * r_ij.y, gwv * drho)
+    let (xx, xy, yy) = renormalisation::matrix_pair_symmetric(gwv, r_ij);
+    (xx, xy, yy, gwv * drho)
 }
 
 impl GradientSums {

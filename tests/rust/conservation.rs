@@ -75,8 +75,13 @@ fn model(delta: Real, alpha: Real) -> Model {
 }
 
 fn rhs(m: &Model, c: &Cloud) -> (Vec<Real>, Vec<Vec2>) {
+    let mut ws = Workspace::new(c.pos.len(), &[], [-0.05, -0.05, 0.35, 0.3], m.kernel.h());
+    evaluate_in(m, c, &mut ws)
+}
+
+/// `(Dρ/Dt, Du/Dt)` of the cloud, evaluated in `ws` (which keeps the records afterwards).
+fn evaluate_in(m: &Model, c: &Cloud, ws: &mut Workspace) -> (Vec<Real>, Vec<Vec2>) {
     let n = c.pos.len();
-    let mut ws = Workspace::new(n, &[], [-0.05, -0.05, 0.35, 0.3], m.kernel.h());
     let mut drho = vec![0.0; n];
     let mut acc = vec![Vec2::ZERO; n];
     let s = StateRef {
@@ -85,14 +90,7 @@ fn rhs(m: &Model, c: &Cloud) -> (Vec<Real>, Vec<Vec2>) {
         rho: &c.rho,
         mass: &c.mass,
     };
-    evaluate(
-        m,
-        s,
-        &mut ws,
-        &mut drho,
-        &mut acc,
-        &mut StageTimes::default(),
-    );
+    evaluate(m, s, ws, &mut drho, &mut acc, &mut StageTimes::default());
     (drho, acc)
 }
 
@@ -175,21 +173,7 @@ fn passes_equal_brute_force_textbook_terms() {
         m.wall_slip = slip;
         m.gravity = Vec2::new(0.0, -9.81);
         let mut ws = Workspace::new(n, &walls, [-0.1, -0.1, 0.4, 0.35], m.kernel.h());
-        let (mut drho, mut acc) = (vec![0.0; n], vec![Vec2::ZERO; n]);
-        let s = StateRef {
-            pos: &c.pos,
-            vel: &c.vel,
-            rho: &c.rho,
-            mass: &c.mass,
-        };
-        evaluate(
-            &m,
-            s,
-            &mut ws,
-            &mut drho,
-            &mut acc,
-            &mut StageTimes::default(),
-        );
+        let (drho, acc) = evaluate_in(&m, &c, &mut ws);
         let rec = ws.packed.clone(); // walls: ρ_w, ũ_w, V = dx² from the wall pass
         let k = m.kernel;
         let (h, c0) = (k.h(), m.eos.c0);
