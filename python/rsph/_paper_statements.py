@@ -587,6 +587,15 @@ def _figure_files(folder: Path) -> list[Path]:
     return [f for f in files if f.exists()]
 
 
+def report_title(info: dict[str, Any]) -> str:
+    """The report's title: the paper, dx, and the ``--set`` settings if any."""
+    title = f"rsph reproduce — Zheng, Zhou & Zhang (2024) at dx = {info['dx']:g} m"
+    settings = info.get("settings") or {}
+    if settings:
+        title += ", " + ", ".join(f"{k} = {v}" for k, v in settings.items())
+    return title
+
+
 def report_blocks(
     out: Path,
     folders: dict[str, Path],
@@ -617,9 +626,17 @@ def report_blocks(
             "their time in the solver."
         )
     blocks: list[Block] = [
-        Heading(1, f"rsph reproduce — Zheng, Zhou & Zhang (2024) at dx = {info['dx']:g} m"),
+        Heading(1, report_title(info)),
         Text(timing),
     ]
+    if info.get("settings"):
+        blocks.append(
+            Alert(
+                "Every case ran with "
+                + ", ".join(f"`{k} = {v!r}`" for k, v in info["settings"].items())
+                + " instead of its own value (`--set`); the verdicts judge that set-up."
+            )
+        )
     if info.get("t_end") is not None:
         blocks.append(
             Alert(f"Every run stopped at t = {info['t_end']:g} s (a test configuration).")
@@ -682,7 +699,7 @@ def write_report(
     rendered from :func:`report_blocks` — and ``out/statements.json``."""
     blocks = report_blocks(out, folders, sweeps, rows, info)
     md = to_markdown(blocks, out)
-    page = to_html(blocks, f"rsph reproduce dx = {info['dx']:g}")
+    page = to_html(blocks, report_title(info))
     report = out / "report.md"
     io.atomic_write(report, lambda tmp: Path(tmp).write_text(md, encoding="utf-8"))
     io.atomic_write(out / "report.html", lambda tmp: Path(tmp).write_text(page, encoding="utf-8"))

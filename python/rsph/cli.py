@@ -313,6 +313,17 @@ def _parser() -> _Parser:
             "there, single-threaded (default: run locally)",
         )
 
+    def every_case_set(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument(
+            "--set",
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            help="a scenario or solver parameter of every case (repeatable), e.g. "
+            "--set shifting=sun2017; values are TOML; dx and t_end have their own options "
+            "(default: none; `rsph run --help` lists the solver parameters)",
+        )
+
     s = command("sweep", "a parameter sweep of the paper (Figs. 6, 7)")
     s.add_argument(
         "family",
@@ -334,6 +345,7 @@ def _parser() -> _Parser:
         "--t-end", type=_positive_float, help="end time [s] (default: the family's, 0.8 / 1.0)"
     )
     s.add_argument("--out", type=Path, required=True, help="sweep folder (required)")
+    every_case_set(s)
     scheduling(s)
 
     rp = command("reproduce", "run every case and sweep of the paper, then report")
@@ -345,6 +357,7 @@ def _parser() -> _Parser:
         help="run the five named cases only (the sweeps are 10 more runs); "
         "the sweep statements are then not measured",
     )
+    every_case_set(rp)
     scheduling(rp)
 
     b = command(
@@ -405,6 +418,18 @@ def _parse_value(text: str) -> Any:
         return text
 
 
+def parse_sets(items: Sequence[str], prog: str) -> dict[str, Any]:
+    """The ``--set KEY=VALUE`` options as a dict, later ones winning; each value is TOML
+    (number, bool, array, quoted string), else the bare text."""
+    values: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise UsageError(f"{prog}: --set expects KEY=VALUE, got {item!r}")
+        values[key.strip()] = _parse_value(text.strip())
+    return values
+
+
 def _scenario(args: argparse.Namespace, prog: str) -> tuple[Any, str | None]:
     """The scenario the case options describe, and the named case it is based on."""
     from . import scenarios
@@ -433,11 +458,7 @@ def _scenario(args: argparse.Namespace, prog: str) -> tuple[Any, str | None]:
         case = case or base
     elif case is None:
         raise UsageError(f"{prog}: name a case (see `rsph list`) or give a --config file")
-    for item in args.set:
-        key, sep, text = item.partition("=")
-        if not sep or not key.strip():
-            raise UsageError(f"{prog}: --set expects KEY=VALUE, got {item!r}")
-        values[key.strip()] = _parse_value(text.strip())
+    values.update(parse_sets(args.set, prog))
     if args.dx is not None:
         values["dx"] = args.dx
     if args.t_end is not None:
@@ -549,12 +570,7 @@ def _fork_changes(args: argparse.Namespace) -> dict[str, Any]:
         )
     if args.out is None:
         raise UsageError("rsph run: --from needs --out NEW (the fork's run folder)")
-    changes: dict[str, Any] = {}
-    for item in args.set:
-        key, sep, text = item.partition("=")
-        if not sep or not key.strip():
-            raise UsageError(f"rsph run: --set expects KEY=VALUE, got {item!r}")
-        changes[key.strip()] = _parse_value(text.strip())
+    changes = parse_sets(args.set, "rsph run")
     if args.t_end is not None:
         changes["t_end"] = args.t_end
     if args.output_every is not None:
@@ -689,12 +705,7 @@ def _floats(
 def _cmd_taylor_green(args: argparse.Namespace) -> int:
     from .taylor_green import TaylorGreen
 
-    solver: dict[str, Any] = {}
-    for item in args.set:
-        key, sep, text = item.partition("=")
-        if not sep or not key.strip():
-            raise UsageError(f"rsph taylor-green: --set expects KEY=VALUE, got {item!r}")
-        solver[key.strip()] = _parse_value(text.strip())
+    solver = parse_sets(args.set, "rsph taylor-green")
     if args.threads is not None:
         solver["threads"] = args.threads
     try:

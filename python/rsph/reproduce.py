@@ -16,19 +16,18 @@ one is measured and judged).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from . import scenarios
 from ._jobs import Job, estimate_cost, run_jobs, run_jobs_dask
 from ._paper_statements import evaluate, write_report
-from .run import run
-from .sweep import case_jobs, collect, dask_client, sweep_cases
+from .run import check_reusable, finished, run
+from .sweep import case_jobs, check_settings, collect, dask_client, sweep_cases
 
 __all__ = ["PAPER_CASES", "SWEEP_VALUES", "cli_reproduce", "reproduce"]
 
@@ -38,42 +37,54 @@ PAPER_CASES = ("single", "single-gauge", "vertical", "horizontal", "rhombus")
 SWEEP_VALUES = (1.3, 1.6, 1.9, 2.2, 2.5)
 
 
-def _finished(run_dir: Path, t_end: float) -> bool:
-    meta = run_dir / "meta.json"
-    if not meta.exists():
-        return False
-    saved = json.loads(meta.read_text())
-    return saved.get("status") == "finished" and abs(float(saved["t_end"]) - t_end) < 1e-12
+def paper_case(
+    name: str, dx: float, settings: tuple[tuple[str, Any], ...] = ()
+) -> scenarios.Scenario:
+    """The named paper case at ``dx`` with ``settings`` (name, value pairs) applied."""
+    return scenarios.get(name, dx=dx, **dict(settings))
 
 
 def run_paper_case(
-    name: str, dx: float, t_end: float | None, run_dir: str, threads: int = 1
+    name: str,
+    dx: float,
+    t_end: float | None,
+    run_dir: str,
+    settings: tuple[tuple[str, Any], ...] = (),
+    threads: int = 1,
 ) -> str:
     """Run (or resume, or just reuse) one named paper case; returns its folder.
 
     A top-level function so that a Dask worker can run it too.
     """
-    sc = scenarios.get(name, dx=dx)
+    sc = paper_case(name, dx, settings)
     end = sc.t_end if t_end is None else float(t_end)
     folder = Path(run_dir)
-    if not _finished(folder, end):
+    if not finished(folder, end):
         run(sc, folder, t_end=end, threads=threads, resume=True, progress=False, figures=True)
     return str(folder)
 
 
 def _jobs(
-    dx: float, t_end: float | None, folders: dict[str, Path], sweep_cases: Sequence[Any]
+    dx: float,
+    t_end: float | None,
+    folders: dict[str, Path],
+    sweep_cases: Sequence[Any],
+    settings: tuple[tuple[str, Any], ...],
 ) -> list[Job]:
+    """Every case as a job; each scenario validated and each reused folder checked against it
+    (:func:`rsph.run.check_reusable`) before any case starts."""
     jobs = []
     for name, folder in folders.items():
-        sc = scenarios.get(name, dx=dx)
+        sc = paper_case(name, dx, settings)
+        sc.validate()
+        check_reusable(folder, sc)
         jobs.append(
             Job(
                 name,
                 estimate_cost(sc, t_end),
                 str(folder),
                 run_paper_case,
-                (name, dx, t_end, str(folder)),
+                (name, dx, t_end, str(folder), settings),
             )
         )
     return jobs + case_jobs(sweep_cases)
@@ -86,6 +97,7 @@ def reproduce(
     scheduler: str | None = None,
     *,
     sweeps: bool = True,
+    settings: Mapping[str, Any] | None = None,
     workers: int | None = None,
     _t_end: float | None = None,
     _sweep_values: Sequence[float] = SWEEP_VALUES,
@@ -103,12 +115,20 @@ def reproduce(
             single-threaded (its workers must see ``out``).
         sweeps: run the two sweeps (ten more runs); without them the report measures the
             named cases' statements only and says which statements it left out.
+        settings: scenario or solver parameters of every case, named and sweep (e.g.
+            ``{"shifting": "sun2017"}``: the paper judged with particle shifting); ``dx`` is
+            the argument above. The report's header and ``statements.json``'s run folders
+            record them.
         _t_end: end time of every run instead of the cases' own (tests only).
         _sweep_values: the spacings of both sweeps (tests only).
         workers: deprecated name of ``cores``.
 
     Returns:
         The path of ``report.md``.
+
+    Raises:
+        ConfigError: an unknown or invalid parameter, or an ``out`` holding runs of another
+            set-up (another ``dx`` or ``settings``) — before any case starts.
     """
     if not dx > 0:
         raise ValueError(f"dx: got {dx}; must be > 0")
@@ -117,20 +137,23 @@ def reproduce(
         cores = workers
     if cores < 1:
         raise ValueError(f"cores: got {cores}; must be >= 1")
+    pairs = check_settings(settings)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     folders = {name: (out / "cases" / name).resolve() for name in PAPER_CASES}
     families = ("vertical", "horizontal") if sweeps else ()
     sweep_folders = {family: out / f"sweep-{family}" for family in families}
     per_family = {
-        family: sweep_cases(family, _sweep_values, h_plus=None, dx=dx, t_end=_t_end, out=folder)
+        family: sweep_cases(
+            family, _sweep_values, h_plus=None, dx=dx, t_end=_t_end, out=folder, settings=pairs
+        )
         for family, folder in sweep_folders.items()
     }
+    cases = [c for family in families for c in per_family[family]]
+    jobs = _jobs(dx, _t_end, folders, cases, pairs)
+    out.mkdir(parents=True, exist_ok=True)
     for folder in sweep_folders.values():
         folder.mkdir(parents=True, exist_ok=True)
-    cases = [c for family in families for c in per_family[family]]
-    jobs = _jobs(dx, _t_end, folders, cases)
     if scheduler:
         with dask_client(scheduler) as client:
             report = run_jobs_dask(jobs, client)
@@ -154,6 +177,7 @@ def reproduce(
         else None,
         "wall_time_s": time.perf_counter() - start,
         "t_end": _t_end,
+        "settings": dict(pairs),
         **solver,
     }
     return write_report(out, folders, sweep_folders, rows, info)
@@ -161,7 +185,7 @@ def reproduce(
 
 def cli_reproduce(args: argparse.Namespace) -> int:
     """``rsph reproduce``: run :func:`reproduce` with the parsed arguments."""
-    from .cli import cores_option
+    from .cli import cores_option, parse_sets
 
     dx = 0.02 if args.dx is None else float(args.dx)
     out = Path("reproduce") if args.out is None else Path(args.out)
@@ -174,6 +198,7 @@ def cli_reproduce(args: argparse.Namespace) -> int:
             cores=workers,
             scheduler=args.scheduler,
             sweeps=not getattr(args, "no_sweeps", False),
+            settings=parse_sets(getattr(args, "set", []), "rsph reproduce"),
         )
     except (ValueError, RuntimeError) as exc:
         print(f"rsph reproduce: {exc}", file=sys.stderr)

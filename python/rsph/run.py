@@ -12,6 +12,7 @@ uninterrupted run exactly.
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import os
 import platform
@@ -124,6 +125,52 @@ def _same_setup(a: dict[str, Any], b: dict[str, Any]) -> str | None:
         if key not in free and a.get(key) != b.get(key):
             return key
     return None
+
+
+def setup_difference(saved: dict[str, Any], now: Scenario) -> str | None:
+    """How the scenario a run folder's ``meta.json`` recorded (``saved``) differs from ``now``
+    in what its results depend on (end time and output schedule aside), as the phrase
+    "it was run with a different 'F' (A there, B now)", or None when it does not."""
+    ours = now.to_dict()
+    differs = _same_setup(saved, ours)
+    if differs is None:
+        return None
+    return (
+        f"it was run with a different {differs!r} ({saved.get(differs)!r} there, "
+        f"{ours.get(differs)!r} now)"
+    )
+
+
+def finished(run_dir: str | Path, t_end: float, *, or_diverged: bool = False) -> bool:
+    """Whether ``run_dir`` holds a run to ``t_end`` that finished (or, with ``or_diverged``,
+    diverged on the way), as its ``meta.json`` says: a run that need not be run again."""
+    done = ("finished", "diverged") if or_diverged else ("finished",)
+    try:
+        saved = json.loads((Path(run_dir) / "meta.json").read_text())
+        return saved.get("status") in done and abs(float(saved["t_end"]) - t_end) < 1e-12
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return False
+
+
+def check_reusable(run_dir: str | Path, sc: Scenario) -> None:
+    """Raise :class:`ConfigError` when ``run_dir`` holds a run of another set-up than ``sc``.
+
+    ``rsph reproduce`` and ``rsph sweep`` reuse a finished folder and resume an unfinished
+    one; they call this for every folder before any case starts, so that a second call
+    with another ``dx`` or ``--set`` into the same output folder is refused at once instead
+    of reporting the old runs as the new ones. A folder without a readable ``meta.json`` is
+    left to the resume, which repairs or refuses it.
+    """
+    run_dir = Path(run_dir)
+    try:
+        saved = Scenario.from_dict(json.loads((run_dir / "meta.json").read_text())["scenario"])
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return
+    why = setup_difference(saved.to_dict(), sc)
+    if why is not None:
+        raise ConfigError(
+            f"cannot reuse {run_dir}: {why}; give another output folder or remove this one"
+        )
 
 
 class _Schedule:
@@ -308,13 +355,9 @@ class _Runner:
             raise ConfigError(
                 f"cannot resume {run_dir}: meta.json holds no valid scenario ({exc})"
             ) from None
-        differs = _same_setup(saved.to_dict(), self.sc.to_dict())
-        if differs is not None:
-            raise ConfigError(
-                f"cannot resume {run_dir}: it was run with a different {differs!r} "
-                f"({meta['scenario'].get(differs)!r} there, {self.sc.to_dict().get(differs)!r} "
-                "now)"
-            )
+        why = setup_difference(saved.to_dict(), self.sc)
+        if why is not None:
+            raise ConfigError(f"cannot resume {run_dir}: {why}")
         last, state = folder.last_state()
         self.sim = self.sc.build(threads=threads, state=state)
         self.sim.set_clock(float(last["t"]), int(last["n_steps"]))

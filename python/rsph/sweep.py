@@ -22,7 +22,7 @@ import argparse
 import sys
 import time
 import warnings
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -59,9 +59,15 @@ FIGURES: dict[str, tuple[tuple[str, str], str]] = {
 }
 
 
+#: Parameters a sweep sets itself, which ``settings`` may not change: the lattice spacing
+#: and end time have their own arguments.
+OWN_PARAMETERS = {"dx": "dx (--dx)", "t_end": "t_end (--t-end)"}
+
+
 @dataclass(frozen=True)
 class Case:
-    """One sweep case: what to run and where."""
+    """One sweep case: what to run and where. ``settings`` are parameter overrides applied to
+    the case's scenario (:meth:`rsph.Scenario.replace`), as (name, value) pairs."""
 
     family: str
     value: float
@@ -69,6 +75,19 @@ class Case:
     dx: float
     t_end: float | None
     run_dir: str
+    settings: tuple[tuple[str, Any], ...] = ()
+
+
+def check_settings(settings: Mapping[str, Any] | None) -> tuple[tuple[str, Any], ...]:
+    """``settings`` as sorted (name, value) pairs; a name the sweep sets itself is refused."""
+    pairs = tuple(sorted((settings or {}).items()))
+    for name, _ in pairs:
+        if name in OWN_PARAMETERS:
+            raise ValueError(
+                f"settings: {name!r} cannot be set for every case; it is the argument "
+                f"{OWN_PARAMETERS[name]}"
+            )
+    return pairs
 
 
 def case_dir_name(family: str, value: float) -> str:
@@ -80,26 +99,29 @@ def case_scenario(case: Case) -> Any:
     from rsph import scenarios
 
     builder = getattr(scenarios, FAMILIES[case.family][0])
-    return builder(case.value, h_plus=case.h_plus, dx=case.dx)
+    sc = builder(case.value, h_plus=case.h_plus, dx=case.dx)
+    return sc.replace(**dict(case.settings)) if case.settings else sc
 
 
 def run_case(case: Case, threads: int = 1) -> pl.DataFrame:
     """Run one case on ``threads`` threads (unless finished already) and return its metrics.
 
-    A folder with ``metrics.parquet`` is a finished case and is only read. A folder without it
+    A folder with ``metrics.parquet`` whose run finished (or diverged) at the case's end
+    time is a finished case and is only read. A folder without it
     is left over from a stopped sweep and is resumed from its last snapshot (``rsph.run``'s
     ``resume=True``, which retraces the uninterrupted run exactly). A case whose solver
     diverges is measured up to its last snapshot; its rows say ``status = "diverged"``.
     """
-    run_dir = Path(case.run_dir)
-    done = run_dir / "metrics.parquet"
-    if done.exists():
-        return pl.read_parquet(done)
     # late: a Dask worker unpickles this module's functions before it needs the solver
     from rsph._core import SimulationDiverged
-    from rsph.run import run
+    from rsph.run import finished, run
 
+    run_dir = Path(case.run_dir)
+    done = run_dir / "metrics.parquet"
     scenario = case_scenario(case)
+    end = scenario.t_end if case.t_end is None else case.t_end
+    if done.exists() and finished(run_dir, end, or_diverged=True):
+        return pl.read_parquet(done)
     status = "finished"
     try:
         run(
@@ -171,10 +193,18 @@ def plot_sweep(metrics: pl.DataFrame, family: str, path: str | Path) -> Path:
 
 
 def case_jobs(cases: Sequence[Case]) -> list[Job]:
-    """The cases as :class:`rsph._jobs.Job` (label, estimated cost, folder, runner)."""
+    """The cases as :class:`rsph._jobs.Job` (label, estimated cost, folder, runner).
+
+    Every case's scenario is validated, and every folder that would be reused checked
+    against it (:func:`rsph.run.check_reusable`), before any case starts.
+    """
+    from rsph.run import check_reusable
+
     jobs = []
     for case in cases:
         sc = case_scenario(case)
+        sc.validate()
+        check_reusable(case.run_dir, sc)
         label = f"{case.family} {FAMILIES[case.family][1]}+ = {case.value:g}"
         jobs.append(Job(label, estimate_cost(sc, case.t_end), case.run_dir, run_case, (case,)))
     return jobs
@@ -212,6 +242,7 @@ def sweep(
     cores: int = 2,
     scheduler: str | None = None,
     workers: int | None = None,
+    settings: Mapping[str, Any] | None = None,
 ) -> pl.DataFrame:
     """Run one case per value and return the summary (also written to ``out``).
 
@@ -230,9 +261,16 @@ def sweep(
         scheduler: address of a ``dask.distributed`` scheduler (e.g. ``tcp://host:8786``);
             there each case runs single-threaded.
         workers: deprecated name of ``cores``.
+        settings: scenario or solver parameters of every case (e.g. ``{"shifting":
+            "sun2017"}``), applied with :meth:`rsph.Scenario.replace`; ``dx`` and ``t_end``
+            are the arguments above. Recorded in each case's ``meta.json``.
 
     Returns:
         The summary frame (see :func:`summarize`), one row per value in ascending order.
+
+    Raises:
+        ConfigError: an unknown or invalid parameter, or an ``out`` holding cases of another
+            set-up (another ``dx`` or ``settings``) — before any case starts.
     """
     if family not in FAMILIES:
         raise ValueError(f"family: got {family!r}; expected one of {sorted(FAMILIES)}")
@@ -247,9 +285,11 @@ def sweep(
         cores = workers
     if cores < 1:
         raise ValueError(f"cores: got {cores}; must be >= 1")
+    pairs = check_settings(settings)
     out = Path(out)
+    cases = sweep_cases(family, values, h_plus=h_plus, dx=dx, t_end=t_end, out=out, settings=pairs)
+    case_jobs(cases)  # validates every case before the folder is made
     out.mkdir(parents=True, exist_ok=True)
-    cases = sweep_cases(family, values, h_plus=h_plus, dx=dx, t_end=t_end, out=out)
     results = _dask(cases, scheduler) if scheduler else _local(cases, cores)
     return collect(family, list(results), out)
 
@@ -262,11 +302,21 @@ def sweep_cases(
     dx: float,
     t_end: float | None,
     out: Path,
+    settings: tuple[tuple[str, Any], ...] = (),
 ) -> list[Case]:
-    """The cases of a sweep (folders under ``out``), values ascending."""
+    """The cases of a sweep (folders under ``out``), values ascending; ``settings`` as
+    :func:`check_settings` returns them."""
     h = FAMILIES[family][2] if h_plus is None else float(h_plus)
     return [
-        Case(family, v, h, float(dx), t_end, str((out / case_dir_name(family, v)).resolve()))
+        Case(
+            family,
+            v,
+            h,
+            float(dx),
+            t_end,
+            str((out / case_dir_name(family, v)).resolve()),
+            settings,
+        )
         for v in sorted(values)
     ]
 
@@ -290,7 +340,7 @@ def cli_sweep(args: argparse.Namespace) -> int:
             f"rsph sweep: --values {args.values!r}: expected numbers like 1.3,1.6", file=sys.stderr
         )
         return 2
-    from .cli import cores_option
+    from .cli import cores_option, parse_sets
 
     start = time.perf_counter()
     try:
@@ -303,6 +353,7 @@ def cli_sweep(args: argparse.Namespace) -> int:
             out=args.out,
             cores=cores_option(args, "rsph sweep"),
             scheduler=args.scheduler,
+            settings=parse_sets(getattr(args, "set", []), "rsph sweep"),
         )
     except (ValueError, RuntimeError) as exc:
         print(f"rsph sweep: {exc}", file=sys.stderr)

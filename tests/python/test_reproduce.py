@@ -111,3 +111,31 @@ def test_no_sweeps_reports_the_named_cases_only(local_report: Path, tmp_path: Pa
     html = (out / "report.html").read_text()
     assert "The sweeps were not run" in html and "Qualitative statements" in html
     assert "nested two-layer splash" in html
+
+
+def test_settings_are_applied_reported_and_guard_the_folder(
+    local_report: Path, tmp_path: Path
+) -> None:
+    """`reproduce(settings=...)` (`rsph reproduce --set`) runs every case with them and says so
+    in the report; a folder of another set-up is refused before any case runs."""
+    from rsph import ConfigError
+
+    stamps = {c: (local_report / "cases" / c / "meta.json").stat().st_mtime_ns for c in PAPER_CASES}
+    with pytest.raises(ConfigError, match=r"cannot reuse .*single.*'shifting'"):
+        reproduce(dx=DX, out=local_report, settings={"shifting": "sun2017"}, _t_end=T_END)
+    with pytest.raises(ValueError, match="'dx' cannot be set for every case"):
+        reproduce(dx=DX, out=tmp_path / "never", settings={"dx": 0.01}, _t_end=T_END)
+    assert not (tmp_path / "never").exists()
+    assert stamps == {
+        c: (local_report / "cases" / c / "meta.json").stat().st_mtime_ns for c in PAPER_CASES
+    }
+
+    out = tmp_path / "shifted"
+    report = reproduce(dx=DX, out=out, sweeps=False, settings={"shifting": "sun2017"}, _t_end=0.02)
+    for case in PAPER_CASES:
+        meta = json.loads((out / "cases" / case / "meta.json").read_text())
+        assert meta["scenario"]["shifting"] == "sun2017", case
+    text = report.read_text()
+    assert "at dx = 0.02 m, shifting = sun2017" in text
+    assert "Every case ran with `shifting = 'sun2017'`" in text
+    assert "shifting = sun2017" in (out / "report.html").read_text()

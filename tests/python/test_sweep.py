@@ -124,3 +124,45 @@ def test_rsph_sweep_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
 
 def test_sweep_is_exported() -> None:
     assert rsph.sweep is sweep
+
+
+def test_settings_reach_every_case_and_a_changed_setup_is_refused(
+    local_sweep: tuple[Path, pl.DataFrame], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`--set` applies to every case of a sweep and is recorded in each meta.json; a sweep into
+    a folder that holds cases of another set-up is refused before any case runs (it once
+    reported the old cases as the new ones)."""
+    import json
+
+    from rsph.cli import main
+
+    out = tmp_path / "shifted"
+    argv = ["sweep", "vertical", "--values", "1.3", "--h-plus", "0.7", "--dx", "0.02"]
+    argv += ["--t-end", "0.02", "--out", str(out), "--cores", "1"]
+    assert main([*argv, "--set", "shifting=sun2017", "--set", "shifting_r=0.1"]) == 0
+    meta = json.loads((out / "s_h_1.30" / "meta.json").read_text())
+    assert meta["scenario"]["shifting"] == "sun2017" and meta["scenario"]["shifting_r"] == 0.1
+    capsys.readouterr()
+    # the same folder without the settings: refused, naming the parameter and both values
+    mark = (out / "s_h_1.30" / "metrics.parquet").stat().st_mtime_ns
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "cannot reuse" in err and "'shifting' ('sun2017' there, 'none' now)" in err, err
+    assert (out / "s_h_1.30" / "metrics.parquet").stat().st_mtime_ns == mark
+    # another dx into a finished sweep's folder: refused the same way, nothing rerun
+    local, _ = local_sweep
+    marks = {p: p.stat().st_mtime_ns for p in local.glob("s_l_*/metrics.parquet")}
+    with pytest.raises(rsph.ConfigError, match=r"cannot reuse .*'dx' \(0\.02 there, 0\.01 now"):
+        sweep("horizontal", VALUES, out=local, **{**TINY, "dx": 0.01})
+    assert {p: p.stat().st_mtime_ns for p in marks} == marks
+    # bad settings: named, before anything is made
+    fresh = tmp_path / "never"
+    with pytest.raises(ValueError, match=r"'dx' cannot be set for every case.*--dx"):
+        sweep("vertical", [1.3], out=fresh, settings={"dx": 0.01}, **TINY)
+    with pytest.raises(rsph.ConfigError, match="shifting"):
+        sweep("vertical", [1.3], out=fresh, settings={"shifting": "sideways"}, **TINY)
+    with pytest.raises(rsph.ConfigError, match="unknown parameter 'shifitng'"):
+        sweep("vertical", [1.3], out=fresh, settings={"shifitng": "sun2017"}, **TINY)
+    assert not fresh.exists()
+    assert main([*argv[:-4], "--out", str(fresh), "--set", "shifting"]) == 2
+    assert "--set expects KEY=VALUE" in capsys.readouterr().err
