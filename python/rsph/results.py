@@ -36,6 +36,7 @@ from . import io
 from ._core import ConfigError, probe_particles
 from ._dim import position_columns, velocity_columns
 from .folder import probe_schema
+from .metrics import mirrored
 
 __all__ = ["Run", "line_points", "open_run", "probe_run", "probe_snapshot"]
 
@@ -238,11 +239,17 @@ def probe_run(
         Long format, the schema of the live ``probes.parquet`` (``t, probe, x, y, u, v, p``;
         3D ``t, probe, x, y, z, u, v, w, p``) plus ``snapshot`` (its index): one row per
         snapshot and point; NaN where dry.
+
+    A half- or quarter-domain run (symmetry planes, docs/method.md §15) is probed on its
+    snapshots mirrored across the planes (:func:`rsph.metrics.mirrored`), as its metrics are:
+    a point near a plane sums the mirror images, as the live probes do, and a point beyond it
+    reads the mirrored flow (it once read the empty side, NaN).
     """
     r = run if isinstance(run, Run) else open_run(run)
     dim = r.dim
     pts = _points(points, dim)
     params = _probe_parameters(r.meta, dim)
+    symmetry = (r.meta.get("analysis") or {}).get("symmetry") or []
     if not r.index:
         raise ConfigError(f"{r.path}: the run holds no readable snapshot")
     if times is None:
@@ -257,7 +264,7 @@ def probe_run(
                 entries.append(e)
     parts = []
     for e in entries:
-        frame = io.read_snapshot(r.path / "snapshots" / e["file"])
+        frame = mirrored(io.read_snapshot(r.path / "snapshots" / e["file"]), symmetry)
         vel, p = probe_snapshot(frame, pts, **params)
         k = len(pts)
         columns: dict[str, Any] = {

@@ -59,9 +59,13 @@ FIGURES: dict[str, tuple[tuple[str, str], str]] = {
 }
 
 
-#: Parameters a sweep sets itself, which ``settings`` may not change: the lattice spacing
-#: and end time have their own arguments.
-OWN_PARAMETERS = {"dx": "dx (--dx)", "t_end": "t_end (--t-end)"}
+#: Parameters ``settings`` may not change, and why: the lattice spacing and end time have
+#: their own arguments, and the sweeps and the paper's statements are of the 2D cases.
+OWN_PARAMETERS = {
+    "dx": "it is the argument dx (--dx)",
+    "t_end": "it is the argument t_end (--t-end)",
+    "dim": "the sweeps and the paper's statements are of the 2D cases",
+}
 
 
 @dataclass(frozen=True)
@@ -84,8 +88,7 @@ def check_settings(settings: Mapping[str, Any] | None) -> tuple[tuple[str, Any],
     for name, _ in pairs:
         if name in OWN_PARAMETERS:
             raise ValueError(
-                f"settings: {name!r} cannot be set for every case; it is the argument "
-                f"{OWN_PARAMETERS[name]}"
+                f"settings: {name!r} cannot be set for every case: {OWN_PARAMETERS[name]}"
             )
     return pairs
 

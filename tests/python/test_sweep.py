@@ -157,7 +157,9 @@ def test_settings_reach_every_case_and_a_changed_setup_is_refused(
     assert {p: p.stat().st_mtime_ns for p in marks} == marks
     # bad settings: named, before anything is made
     fresh = tmp_path / "never"
-    with pytest.raises(ValueError, match=r"'dx' cannot be set for every case.*--dx"):
+    with pytest.raises(
+        ValueError, match=r"'dx' cannot be set for every case: it is the argument dx \(--dx\)"
+    ):
         sweep("vertical", [1.3], out=fresh, settings={"dx": 0.01}, **TINY)
     with pytest.raises(rsph.ConfigError, match="shifting"):
         sweep("vertical", [1.3], out=fresh, settings={"shifting": "sideways"}, **TINY)

@@ -69,6 +69,24 @@ def test_half_domain_single_equals_the_full_domain_on_particles_and_metrics(tmp_
     assert np.nanmax(mf["H_c"].to_numpy().astype(float)) > 0.05  # the crater has opened
     # energies scaled to the full domain
     assert np.allclose(mh["kinetic"].to_numpy(), mf["kinetic"].to_numpy(), rtol=1e-9, atol=1e-9)
+    # Probing the snapshots after the run (`rsph probe`): the half run is probed mirrored, so a
+    # point on the plane, one within a support of it and one beyond it read what the full run
+    # reads (the point beyond once read the empty side: NaN). Tolerance: the pressure is
+    # c0^2 (rho - rho0) from sums of the same particles in another order and of positions equal
+    # to 1e-11 m, so it agrees to round-off times c0^2 (c0 ~ 50 m/s here).
+    pts = [(1.0, 0.8), (0.97, 0.95), (1.05, 0.9), (0.6, 0.5)]
+    pf, ph = rsph.probe_run(full, pts), rsph.probe_run(half, pts)
+    assert pf.height == ph.height == 4 * mf.height
+    for col in ("u", "v", "p"):
+        a, b = pf[col].to_numpy(), ph[col].to_numpy()
+        assert np.array_equal(np.isnan(a), np.isnan(b)), col
+        assert not np.isnan(a).all()
+        ok = ~np.isnan(a)
+        tol = 1e-6 if col == "p" else 1e-9
+        assert np.allclose(a[ok], b[ok], rtol=0.0, atol=tol), (col, np.abs(a[ok] - b[ok]).max())
+    # on the plane u = 0 by symmetry: the mirror images cancel it to round-off
+    on_plane = ph.filter(pl.col("probe") == 0)["u"].to_numpy()
+    assert np.nanmax(np.abs(on_plane)) < 1e-9
 
 
 def test_mirrored_frame_reflects_positions_and_normal_velocity():
