@@ -53,6 +53,18 @@ mod f32x8 {
         fn splat(x: f64) -> Self {
             Self(unsafe { _mm256_set1_ps(x as f32) })
         }
+        /// Lane by lane `f32::mul_add` (never called: the terms run with `Separate`).
+        #[inline(always)]
+        fn mul_add(self, b: Self, c: Self) -> Self {
+            let (mut x, mut y, mut z) = ([0f32; 8], [0f32; 8], [0f32; 8]);
+            unsafe {
+                _mm256_storeu_ps(x.as_mut_ptr(), self.0);
+                _mm256_storeu_ps(y.as_mut_ptr(), b.0);
+                _mm256_storeu_ps(z.as_mut_ptr(), c.0);
+            }
+            let r: [f32; 8] = std::array::from_fn(|l| x[l].mul_add(y[l], z[l]));
+            Self(unsafe { _mm256_loadu_ps(r.as_ptr()) })
+        }
     }
 
     impl Lane for F32x8 {
@@ -146,7 +158,7 @@ mod f32x8 {
                 rho,
                 vol,
             };
-            let [div, diff, fx, fy] = t.terms(&g, &nb).map(|v| v.0);
+            let [div, diff, fx, fy] = t.terms::<rsph::simd::Separate, F32x8>(&g, &nb).map(|v| v.0);
             // Lane quadruples [div, diff, fx, fy], then f64 sums in list order.
             let u0 = _mm256_unpacklo_ps(div, diff);
             let u1 = _mm256_unpackhi_ps(div, diff);
@@ -267,7 +279,15 @@ fn main() {
         let run64 = || {
             let mut sink = 0.0;
             for i in 0..n_fluid {
-                let s = lanes::sums(Isa::Avx2, &k, &recs, lists.of(i), recs[i].pos, &terms(i));
+                let s = lanes::sums(
+                    Isa::Avx2,
+                    rsph::simd::Separate,
+                    &k,
+                    &recs,
+                    lists.of(i),
+                    recs[i].pos,
+                    &terms(i),
+                );
                 sink += s[0] + s[1] + s[2] + s[3];
             }
             black_box(sink)
@@ -285,7 +305,15 @@ fn main() {
         // How far f32 moves the sums: max over particles of |Δ| / Σ|terms| (scale of a sum).
         let mut worst: Real = 0.0;
         for i in 0..n_fluid {
-            let a = lanes::sums(Isa::Avx2, &k, &recs, lists.of(i), recs[i].pos, &terms(i));
+            let a = lanes::sums(
+                Isa::Avx2,
+                rsph::simd::Separate,
+                &k,
+                &recs,
+                lists.of(i),
+                recs[i].pos,
+                &terms(i),
+            );
             // SAFETY: AVX2 was detected above.
             let b = unsafe { f32x8::force_sums(&k, &recs32, lists.of(i), r32(i), &terms(i)) };
             let force = Vec2::new(a[2], a[3]);

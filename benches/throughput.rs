@@ -7,7 +7,8 @@
 //! velocity [m/s], e.g. -2.8 for the impact speed), `RSPH_ISA` (neighbour loop: avx512, avx2
 //! or scalar; default the fastest this CPU runs), `RSPH_INTEGRATOR` (predictor_corrector or
 //! rk4), `RSPH_SHIFTING` (none or sun2017; the shift's sums are in "gradient", its application in
-//! "integration").
+//! "integration"), `RSPH_MULTIPLY_ADD` (separate or fused: the `multiply_add` parameter; fused
+//! changes the state checksum, set it before `RSPH_ISA` picks a loop).
 mod common;
 use common::single_drop;
 use rsph::{Real, Selector};
@@ -97,6 +98,25 @@ fn main() {
             )
             .unwrap();
         }
+        if let Ok(name) = std::env::var("RSPH_MULTIPLY_ADD") {
+            let params = rsph::Params {
+                multiply_add: rsph::MultiplyAdd::parse(&name)
+                    .expect("RSPH_MULTIPLY_ADD: separate or fused"),
+                ..sim.params().clone()
+            };
+            sim = rsph::Simulation::new(
+                rsph::InitialState {
+                    fluid_positions: sim.positions(),
+                    wall_positions: sim.wall_positions().to_vec(),
+                    fluid_velocities: sim.velocities(),
+                    fluid_masses: sim.masses(),
+                    fluid_densities: sim.densities(),
+                    ..Default::default()
+                },
+                params,
+            )
+            .unwrap();
+        }
         if let Ok(name) = std::env::var("RSPH_ISA") {
             let isa = rsph::lanes::Isa::parse(&name).expect("RSPH_ISA: avx512, avx2 or scalar");
             sim.set_isa(isa).unwrap();
@@ -111,9 +131,10 @@ fn main() {
         let (rebuilds, reuses) = sim.neighbor_list_stats();
         let reorders = sim.reorders();
         println!(
-            "{} loop; lists rebuilt {rebuilds}, reused {reuses}, reorders {reorders}; dx={dx} h/dx={hf} threads={threads} particles={n} steps={steps}: {:.3} M particle-steps/s \
+            "{} loop, multiply_add {}; lists rebuilt {rebuilds}, reused {reuses}, reorders {reorders}; dx={dx} h/dx={hf} threads={threads} particles={n} steps={steps}: {:.3} M particle-steps/s \
              | neighbors {:.3}s walls {:.3}s gradient {:.3}s forces {:.3}s integration {:.3}s | {} B/particle | state {:016x}",
             sim.isa().name(),
+            sim.params().multiply_add,
             n as f64 * steps as f64 / el / 1e6,
             after.neighbors - before.neighbors,
             after.walls - before.walls,

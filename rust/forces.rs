@@ -34,7 +34,9 @@ pub use crate::lanes::Packed;
 use crate::lanes::{self, within_support, Isa, Neighbour, PairGeometry, PairTerms};
 use crate::math::Real;
 use crate::neighbors::{CellList, NeighborLists};
-use crate::params::{DensityDiffusion, KernelKind, Params, Shifting, Viscosity, WallModel};
+use crate::params::{
+    DensityDiffusion, KernelKind, MultiplyAdd, Params, Shifting, Viscosity, WallModel,
+};
 use crate::periodic::{Ghost, Images, Periodic, Symmetry};
 use crate::physics::damping::{self, DampingZone};
 use crate::physics::density_diffusion::{
@@ -43,7 +45,7 @@ use crate::physics::density_diffusion::{
 use crate::physics::equation_of_state::LinearEos;
 use crate::physics::viscosity::{Artificial, Inviscid, Laminar, ViscousTerm};
 use crate::physics::{continuity, momentum, renormalisation};
-use crate::simd::{LVec, Lane};
+use crate::simd::{Fused, LVec, Lane, MulAdd, Separate};
 use rayon::prelude::*;
 use std::marker::PhantomData;
 use std::time::Instant;
@@ -65,8 +67,9 @@ where
     /// The parameters: kernel, density diffusion, viscosity, wall model and their
     /// coefficients are read from here.
     pub params: Params,
-    /// The neighbour loop the passes run ([`Isa::detect`] unless a caller picks another one,
-    /// e.g. a benchmark; results are bitwise the same for every choice).
+    /// The neighbour loop the passes run ([`Isa::detect_for`] the arithmetic of
+    /// `multiply_add`, unless a caller picks another one, e.g. a benchmark; results are
+    /// bitwise the same for every choice).
     pub isa: Isa,
     /// Gravity `g` in this dimension ([`Params::gravity_of`]).
     pub gravity: VectorOf<N>,
@@ -90,7 +93,7 @@ where
             },
             skin: p.neighbor_skin * 2.0 * h,
             params: p.clone(),
-            isa: Isa::detect(),
+            isa: Isa::detect_for(p.multiply_add == MultiplyAdd::Fused),
             gravity: p.gravity_of::<N>()?,
             damping: p.damping_of::<N>()?,
         })
@@ -553,8 +556,13 @@ where
     Dims<N>: Dim,
 {
     type Out<L: Lane> = <Dims<N> as Dim>::SymAndVector<L>;
+    /// Products only: the same in either arithmetic.
     #[inline(always)]
-    fn terms<L: Lane>(&self, g: &PairGeometry<L, N>, nb: &Neighbour<L, N>) -> Self::Out<L> {
+    fn terms<M: MulAdd, L: Lane>(
+        &self,
+        g: &PairGeometry<L, N>,
+        nb: &Neighbour<L, N>,
+    ) -> Self::Out<L> {
         let mut out = Self::Out::<L>::filled(L::splat(0.0));
         renormalisation::gradient_pair(g.r_ij, g.fv, nb.rho - L::splat(self.rho_i), out.as_mut());
         out
@@ -562,10 +570,11 @@ where
 }
 
 /// Pass 2: renormalised density gradient of every fluid particle, written to `grad_out` and
-/// then into the records.
-pub fn gradient_pass<const N: usize, K: Kernel<Dims<N>>>(
+/// then into the records (pair terms in the arithmetic `m`).
+pub fn gradient_pass<M: MulAdd, const N: usize, K: Kernel<Dims<N>>>(
     k: &K,
     isa: Isa,
+    m: M,
     ws: &mut Workspace<N>,
     grad_out: &mut [VectorOf<N>],
 ) where
@@ -583,7 +592,7 @@ pub fn gradient_pass<const N: usize, K: Kernel<Dims<N>>>(
             // [`renormalisation::gradient_pair`]. One loop for fluid and wall neighbours: the
             // record layout makes them alike.
             let t = GradientTerms { rho_i: me.rho };
-            let s = lanes::sums::<N, K, GradientTerms>(isa, k, packed, lists.of(i), me.pos, &t);
+            let s = lanes::sums(isa, m, k, packed, lists.of(i), me.pos, &t);
             let s = s.as_ref();
             let n_sym = s.len() - N;
             let mut sym = <Dims<N> as Dim>::Sym::default();
@@ -659,15 +668,19 @@ where
 {
     type Out<L: Lane> = <Dims<N> as Dim>::TwoAndVector<L>;
     #[inline(always)]
-    fn terms<L: Lane>(&self, g: &PairGeometry<L, N>, nb: &Neighbour<L, N>) -> Self::Out<L> {
+    fn terms<M: MulAdd, L: Lane>(
+        &self,
+        g: &PairGeometry<L, N>,
+        nb: &Neighbour<L, N>,
+    ) -> Self::Out<L> {
         let gwv = g.r_ij * g.fv;
         let u_ij = LVec::splat_vector(self.u) - nb.vel;
-        let div = continuity::divergence_pair(u_ij, gwv);
+        let div = continuity::divergence_pair::<M, L, N>(u_ij, gwv);
         let rho_i = L::splat(self.rho);
         let hg_i = LVec::splat_vector(self.half_grad);
-        let diff = Df::pair(rho_i, nb.rho, hg_i, nb.half_grad, g.r_ij, g.fv);
+        let diff = Df::pair_as::<M, L, N>(rho_i, nb.rho, hg_i, nb.half_grad, g.r_ij, g.fv);
         let p_j = self.eos.pressure(nb.rho);
-        let f = momentum::pair_force(
+        let f = momentum::pair_force::<M, L, N, V>(
             &self.visc,
             gwv,
             L::splat(self.p),
@@ -706,12 +719,16 @@ where
 {
     type Out<L: Lane> = <Dims<N> as Dim>::TwoAndVector<L>;
     #[inline(always)]
-    fn terms<L: Lane>(&self, g: &PairGeometry<L, N>, nb: &Neighbour<L, N>) -> Self::Out<L> {
+    fn terms<M: MulAdd, L: Lane>(
+        &self,
+        g: &PairGeometry<L, N>,
+        nb: &Neighbour<L, N>,
+    ) -> Self::Out<L> {
         let gwv = g.r_ij * g.fv;
         let u_i = LVec::splat_vector(self.u);
-        let div = continuity::divergence_pair(u_i, gwv);
+        let div = continuity::divergence_pair::<M, L, N>(u_i, gwv);
         let p_w = self.eos.pressure(nb.rho);
-        let f = momentum::pair_force(
+        let f = momentum::pair_force::<M, L, N, V>(
             &self.visc,
             gwv,
             L::splat(self.p),
@@ -725,8 +742,8 @@ where
     }
 }
 
-/// Pass 3: `Dρ/Dt` and `Du/Dt` of every fluid particle.
-pub fn force_pass<const N: usize, K: Kernel<Dims<N>>>(
+/// Pass 3: `Dρ/Dt` and `Du/Dt` of every fluid particle (pair terms in the arithmetic `M`).
+pub fn force_pass<M: MulAdd, const N: usize, K: Kernel<Dims<N>>>(
     k: &K,
     model: &Model<N>,
     ws: &Workspace<N>,
@@ -741,22 +758,36 @@ pub fn force_pass<const N: usize, K: Kernel<Dims<N>>>(
         Viscosity::Artificial => {
             let v = Artificial::new(model.params.alpha, h, c0, rho0);
             match model.params.wall_slip {
-                WallSlip::FreeSlip => force_pass_diffusion(k, model, ws, drho, acc, v, Inviscid),
-                WallSlip::NoSlip => force_pass_diffusion(k, model, ws, drho, acc, v, v),
+                WallSlip::FreeSlip => {
+                    force_pass_diffusion::<M, N, K, _, _>(k, model, ws, drho, acc, v, Inviscid)
+                }
+                WallSlip::NoSlip => {
+                    force_pass_diffusion::<M, N, K, _, _>(k, model, ws, drho, acc, v, v)
+                }
             }
         }
         Viscosity::Laminar => {
             let v = Laminar::new(model.params.mu, h);
             match model.params.wall_slip {
-                WallSlip::FreeSlip => force_pass_diffusion(k, model, ws, drho, acc, v, Inviscid),
-                WallSlip::NoSlip => force_pass_diffusion(k, model, ws, drho, acc, v, v),
+                WallSlip::FreeSlip => {
+                    force_pass_diffusion::<M, N, K, _, _>(k, model, ws, drho, acc, v, Inviscid)
+                }
+                WallSlip::NoSlip => {
+                    force_pass_diffusion::<M, N, K, _, _>(k, model, ws, drho, acc, v, v)
+                }
             }
         }
     }
 }
 
 /// [`force_pass`], density-diffusion dispatch.
-fn force_pass_diffusion<const N: usize, K: Kernel<Dims<N>>, V: ViscousTerm, W: ViscousTerm>(
+fn force_pass_diffusion<
+    M: MulAdd,
+    const N: usize,
+    K: Kernel<Dims<N>>,
+    V: ViscousTerm,
+    W: ViscousTerm,
+>(
     k: &K,
     model: &Model<N>,
     ws: &Workspace<N>,
@@ -769,13 +800,13 @@ fn force_pass_diffusion<const N: usize, K: Kernel<Dims<N>>, V: ViscousTerm, W: V
 {
     match model.params.density_diffusion {
         DensityDiffusion::Antuono => {
-            force_pass_with::<N, K, Antuono, V, W>(k, model, ws, drho, acc, visc, wall_visc)
+            force_pass_with::<M, N, K, Antuono, V, W>(k, model, ws, drho, acc, visc, wall_visc)
         }
-        DensityDiffusion::MolteniColagrossi => force_pass_with::<N, K, MolteniColagrossi, V, W>(
+        DensityDiffusion::MolteniColagrossi => force_pass_with::<M, N, K, MolteniColagrossi, V, W>(
             k, model, ws, drho, acc, visc, wall_visc,
         ),
         DensityDiffusion::None => {
-            force_pass_with::<N, K, NoDiffusion, V, W>(k, model, ws, drho, acc, visc, wall_visc)
+            force_pass_with::<M, N, K, NoDiffusion, V, W>(k, model, ws, drho, acc, visc, wall_visc)
         }
     }
 }
@@ -783,6 +814,7 @@ fn force_pass_diffusion<const N: usize, K: Kernel<Dims<N>>, V: ViscousTerm, W: V
 /// [`force_pass`] for one density-diffusion term `Df`, fluid viscous term `visc` and wall
 /// viscous term `wall_visc`.
 fn force_pass_with<
+    M: MulAdd,
     const N: usize,
     K: Kernel<Dims<N>>,
     Df: DiffusionTerm,
@@ -834,8 +866,8 @@ fn force_pass_with<
             // list order.
             let list = ws.fluid_neighbors.of(i);
             let split = split_at_walls(list, n);
-            let mut s = lanes::sums(isa, k, packed, &list[..split], r_i, &fluid);
-            lanes::add_scalar(k, packed, &list[split..], r_i, &wall, &mut s);
+            let mut s = lanes::sums(isa, M::default(), k, packed, &list[..split], r_i, &fluid);
+            lanes::add_scalar(M::default(), k, packed, &list[split..], r_i, &wall, &mut s);
             let s = s.as_ref();
             let (div, diff) = (s[0], s[1]);
             let f = VectorOf::<N>::from_fn(|c| s[2 + c]);
@@ -897,9 +929,28 @@ fn evaluate_packed_as<const N: usize>(
 ) where
     Dims<N>: Dim,
 {
-    // The kernel and the wall model are chosen once per evaluation.
+    // The arithmetic, the kernel and the wall model are chosen once per evaluation.
+    match model.params.multiply_add {
+        MultiplyAdd::Separate => evaluate_kernel(Separate, model, ws, drho, acc, times, shift_sums),
+        MultiplyAdd::Fused => evaluate_kernel(Fused, model, ws, drho, acc, times, shift_sums),
+    }
+}
+
+/// [`evaluate_packed`] in the arithmetic `m`.
+fn evaluate_kernel<M: MulAdd, const N: usize>(
+    m: M,
+    model: &Model<N>,
+    ws: &mut Workspace<N>,
+    drho: &mut [Real],
+    acc: &mut [VectorOf<N>],
+    times: &mut StageTimes,
+    shift_sums: bool,
+) where
+    Dims<N>: Dim,
+{
     match (model.params.kernel, model.params.wall_model) {
         (KernelKind::WendlandC2, WallModel::Adami) => evaluate_with(
+            m,
             &<WendlandC2<Dims<N>> as Kernel<Dims<N>>>::new(model.h),
             model,
             ws,
@@ -909,6 +960,7 @@ fn evaluate_packed_as<const N: usize>(
             shift_sums,
         ),
         (KernelKind::WendlandC4, WallModel::Adami) => evaluate_with(
+            m,
             &<WendlandC4<Dims<N>> as Kernel<Dims<N>>>::new(model.h),
             model,
             ws,
@@ -920,8 +972,9 @@ fn evaluate_packed_as<const N: usize>(
     }
 }
 
-/// [`evaluate_packed`] with kernel `k`.
-fn evaluate_with<const N: usize, K: Kernel<Dims<N>>>(
+/// [`evaluate_packed`] with kernel `k` in the arithmetic `m`.
+fn evaluate_with<M: MulAdd, const N: usize, K: Kernel<Dims<N>>>(
+    m: M,
     k: &K,
     model: &Model<N>,
     ws: &mut Workspace<N>,
@@ -940,12 +993,12 @@ fn evaluate_with<const N: usize, K: Kernel<Dims<N>>>(
     if shift_sums && model.params.shifting != Shifting::None {
         crate::shifting::stage_pass(k, model, ws, acc);
     } else if model.params.density_diffusion == DensityDiffusion::Antuono {
-        gradient_pass(k, model.isa, ws, acc);
+        gradient_pass(k, model.isa, m, ws, acc);
     }
     // Otherwise the records keep `½⟨∇ρ⟩ᴸ = 0` and `L_i` is reported as not inverted (its
     // initial values): no term reads them.
     let t3 = Instant::now();
-    force_pass(k, model, ws, drho, acc);
+    force_pass::<M, N, K>(k, model, ws, drho, acc);
     let t4 = Instant::now();
     times.neighbors += (t1 - t0).as_secs_f64();
     times.walls += (t2 - t1).as_secs_f64();
@@ -973,34 +1026,40 @@ pub fn evaluate<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::Vec2;
-    use crate::physics::viscosity::Artificial;
+    use crate::physics::viscosity::{Artificial, Laminar};
     use rand::{rngs::SmallRng, Rng, SeedableRng};
 
-    /// Records on a jittered lattice with random fields, and for each particle a list of
-    /// every record within 1.3 × the support (so a third of the entries lie outside it, as
-    /// the Verlet skin leaves them), sorted, of every length mod 4.
-    fn cloud(seed: u64) -> (WendlandC2, Vec<Packed>, Vec<Vec<u32>>) {
+    /// Records on a jittered lattice (`side` per axis, dimension `N`) with random fields, and
+    /// for each particle a list of every record within 1.3 × the support (so a third of the
+    /// entries lie outside it, as the Verlet skin leaves them), sorted, of every length mod 8.
+    fn cloud<const N: usize>(seed: u64, side: usize) -> (Vec<Packed<N>>, Vec<Vec<u32>>)
+    where
+        Dims<N>: Dim,
+    {
         let dx = 0.01;
-        let k = WendlandC2::new(2.0 * dx);
+        let support_sq: Real = 16.0 * dx * dx;
         let mut rng = SmallRng::seed_from_u64(seed);
-        let mut rec: Vec<Packed> = Vec::new();
-        for i in 0..20 {
-            for j in 0..20 {
-                let mut u = || rng.random::<Real>() - 0.5;
-                rec.push(Packed {
-                    pos: Vec2::new(
-                        i as Real * dx + 0.4 * dx * u(),
-                        j as Real * dx + 0.4 * dx * u(),
-                    ),
-                    vel: Vec2::new(u(), u()),
-                    half_grad: Vec2::new(100.0 * u(), 100.0 * u()),
-                    rho: 1000.0 + 10.0 * u(),
-                    vol: dx * dx * (1.0 + 0.1 * u()),
-                });
+        let mut rec: Vec<Packed<N>> = Vec::new();
+        for cell in 0..side.pow(N as u32) {
+            let mut u = || rng.random::<Real>() - 0.5;
+            let mut pos = VectorOf::<N>::ZERO;
+            for a in 0..N {
+                let ia = (cell / side.pow(a as u32)) % side;
+                pos[a] = ia as Real * dx + 0.4 * dx * u();
             }
+            let vel = VectorOf::<N>::from_fn(|_| u());
+            let half_grad = VectorOf::<N>::from_fn(|_| 100.0 * u());
+            let rho = 1000.0 + 10.0 * u();
+            let vol = <Dims<N> as Dim>::times_h_pow(1.0 + 0.1 * u(), dx);
+            rec.push(Packed {
+                pos,
+                vel,
+                half_grad,
+                rho,
+                vol,
+            });
         }
-        let r2max = 1.69 * k.support_sq();
+        let r2max = 1.69 * support_sq;
         let lists = (0..rec.len())
             .map(|i| {
                 (0..rec.len() as u32)
@@ -1011,63 +1070,157 @@ mod tests {
                     .collect()
             })
             .collect();
-        (k, rec, lists)
+        (rec, lists)
     }
 
-    fn bits<const K: usize>(v: [Real; K]) -> [u64; K] {
-        v.map(Real::to_bits)
+    fn bits(v: &[Real]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
     }
 
-    /// The AVX2 loop and the scalar loop run the same generic pair terms: their sums must be
-    /// equal bit for bit, for every pass's term and every list length mod 4.
-    #[test]
-    fn simd_sums_equal_scalar_sums_bit_for_bit() {
-        if !Isa::Avx2.available() && !Isa::Avx512.available() {
-            eprintln!("no AVX2 or AVX-512 on this CPU: the scalar loop is the only one used");
-            return;
-        }
+    /// Every pass's pair term (gradient; fluid force with Antuono/artificial, Molteni–
+    /// Colagrossi/laminar; wall force with laminar no-slip) summed by every vector loop this
+    /// CPU runs in the arithmetic `m`, against the scalar loop, bit for bit, over lists of
+    /// every length mod 8; returns the scalar sums (for the fused-vs-separate comparison).
+    fn check_loops<M: MulAdd, const N: usize, K: Kernel<Dims<N>>>(
+        m: M,
+        k: &K,
+        rec: &[Packed<N>],
+        lists: &[Vec<u32>],
+    ) -> Vec<Vec<Real>>
+    where
+        Dims<N>: Dim,
+    {
         let eos = LinearEos {
             c0: 30.0,
             rho0: 1000.0,
         };
-        // Every vector loop this CPU has (AVX-512 and AVX2 here) against the scalar loop.
-        let vector: Vec<Isa> = Isa::ALL
+        let vector: Vec<Isa> = [Isa::Avx512, Isa::Avx2]
             .into_iter()
-            .filter(|&i| i != Isa::Scalar && i.available())
+            .filter(|&i| i.available_for(M::FUSED))
             .collect();
-        if !Isa::Avx512.available() {
-            eprintln!("no AVX-512F on this CPU: its loop is not checked here");
+        if vector.len() < 2 {
+            eprintln!(
+                "vector loops checked ({N}D, fused {}): {vector:?}",
+                M::FUSED
+            );
         }
+        let art = Artificial::new(0.02, k.h(), eos.c0, eos.rho0);
+        let lam = Laminar::new(0.5, k.h());
         let mut lengths_mod_8 = [0usize; 8];
-        for seed in 0..3 {
-            let (k, rec, lists) = cloud(seed);
-            let visc = Artificial::new(0.02, k.h(), eos.c0, eos.rho0);
-            for (i, list) in lists.iter().enumerate() {
-                lengths_mod_8[list.len() % 8] += 1;
-                let me = &rec[i];
-                for &isa in &vector {
-                    let g = GradientTerms { rho_i: me.rho };
-                    let g0 = lanes::sums(Isa::Scalar, &k, &rec, list, me.pos, &g);
-                    let g1 = lanes::sums(isa, &k, &rec, list, me.pos, &g);
-                    assert_eq!(bits(g0), bits(g1), "gradient sums of {i}, {isa:?}");
-                    let f = FluidForceTerms::<Antuono, _> {
-                        u: me.vel,
-                        rho: me.rho,
-                        p: eos.pressure(me.rho),
-                        half_grad: me.half_grad,
-                        eos,
-                        visc,
-                        diffusion: PhantomData,
-                    };
-                    let f0 = lanes::sums(Isa::Scalar, &k, &rec, list, me.pos, &f);
-                    let f1 = lanes::sums(isa, &k, &rec, list, me.pos, &f);
-                    assert_eq!(bits(f0), bits(f1), "force sums of {i}, {isa:?}");
-                    assert!(f0[0] != 0.0 && f0[1] != 0.0, "the test must sum something");
+        let mut all = Vec::new();
+        for (i, list) in lists.iter().enumerate() {
+            lengths_mod_8[list.len() % 8] += 1;
+            let me = &rec[i];
+            let g = GradientTerms { rho_i: me.rho };
+            let fa = FluidForceTerms::<Antuono, _, N> {
+                u: me.vel,
+                rho: me.rho,
+                p: eos.pressure(me.rho),
+                half_grad: me.half_grad,
+                eos,
+                visc: art,
+                diffusion: PhantomData,
+            };
+            let fl = FluidForceTerms::<MolteniColagrossi, _, N> {
+                visc: lam,
+                diffusion: PhantomData,
+                u: fa.u,
+                rho: fa.rho,
+                p: fa.p,
+                half_grad: fa.half_grad,
+                eos,
+            };
+            let w = WallForceTerms {
+                u: me.vel,
+                p: fa.p,
+                eos,
+                visc: lam,
+            };
+            let scalar = [
+                bits(lanes::sums(Isa::Scalar, m, k, rec, list, me.pos, &g).as_ref()),
+                bits(lanes::sums(Isa::Scalar, m, k, rec, list, me.pos, &fa).as_ref()),
+                bits(lanes::sums(Isa::Scalar, m, k, rec, list, me.pos, &fl).as_ref()),
+                bits(lanes::sums(Isa::Scalar, m, k, rec, list, me.pos, &w).as_ref()),
+            ];
+            for &isa in &vector {
+                let v = [
+                    bits(lanes::sums(isa, m, k, rec, list, me.pos, &g).as_ref()),
+                    bits(lanes::sums(isa, m, k, rec, list, me.pos, &fa).as_ref()),
+                    bits(lanes::sums(isa, m, k, rec, list, me.pos, &fl).as_ref()),
+                    bits(lanes::sums(isa, m, k, rec, list, me.pos, &w).as_ref()),
+                ];
+                for (t, (a, b)) in scalar.iter().zip(&v).enumerate() {
+                    assert_eq!(
+                        a,
+                        b,
+                        "{N}D particle {i}, term {t}, {isa:?}, fused {}",
+                        M::FUSED
+                    );
                 }
             }
+            let f = lanes::sums(Isa::Scalar, m, k, rec, list, me.pos, &fa);
+            assert!(
+                f.as_ref()[0] != 0.0 && f.as_ref()[1] != 0.0,
+                "the test must sum something"
+            );
+            all.extend(
+                scalar
+                    .iter()
+                    .map(|b| b.iter().map(|&x| Real::from_bits(x)).collect()),
+            );
         }
         // Every tail length (0–7 entries after the last full chunk of 8, so 0–3 after one
         // of 4) was exercised.
         assert!(lengths_mod_8.iter().all(|&c| c > 0), "{lengths_mod_8:?}");
+        all
+    }
+
+    /// The fused sums are the separate sums to round-off, and not the same bits (the fused
+    /// arithmetic is in use). Round-off bound: each sum has ~60 terms whose magnitudes are
+    /// bounded by `Σ|term|`; one rounding less per product-sum moves each by ≤ 1 ulp of its
+    /// magnitude, so `1e-12` of the row's largest sum is generous and still fails for any
+    /// wrong term (those differ at O(1)).
+    fn compare_fused_separate(sep: &[Vec<Real>], fus: &[Vec<Real>]) {
+        let mut differ = 0;
+        for (a, b) in sep.iter().zip(fus) {
+            let scale = a
+                .iter()
+                .fold(0.0 as Real, |m, x| m.max(x.abs()))
+                .max(1e-300);
+            for (x, y) in a.iter().zip(b) {
+                assert!((x - y).abs() <= 1e-12 * scale, "{x} vs {y}");
+                differ += usize::from(x.to_bits() != y.to_bits());
+            }
+        }
+        assert!(
+            differ > 0,
+            "the fused arithmetic changed no bit: not in use"
+        );
+    }
+
+    /// The vector loops and the scalar loop run the same generic pair terms: their sums must
+    /// be equal bit for bit, for every pass's term, every list length mod 8, in 2D and 3D,
+    /// for both kernels and in both arithmetics (`multiply_add`).
+    #[test]
+    fn simd_sums_equal_scalar_sums_bit_for_bit() {
+        if !Isa::Avx2.available() && !Isa::Avx512.available() {
+            eprintln!("no AVX2 or AVX-512 on this CPU: the scalar loop is the only one used");
+        }
+        for seed in 0..2 {
+            let (rec, lists) = cloud::<2>(seed, 20);
+            let k2 = <WendlandC2<Dims<2>> as Kernel<Dims<2>>>::new(0.02);
+            let k4 = <WendlandC4<Dims<2>> as Kernel<Dims<2>>>::new(0.02);
+            let s = check_loops(Separate, &k2, &rec, &lists);
+            let f = check_loops(Fused, &k2, &rec, &lists);
+            compare_fused_separate(&s, &f);
+            let s = check_loops(Separate, &k4, &rec, &lists);
+            let f = check_loops(Fused, &k4, &rec, &lists);
+            compare_fused_separate(&s, &f);
+        }
+        let (rec, lists) = cloud::<3>(7, 8);
+        let k3 = <WendlandC2<Dims<3>> as Kernel<Dims<3>>>::new(0.02);
+        let s = check_loops(Separate, &k3, &rec, &lists);
+        let f = check_loops(Fused, &k3, &rec, &lists);
+        compare_fused_separate(&s, &f);
     }
 }

@@ -6,7 +6,7 @@
 //! Generic over the dimension `N` ([`Packed<N>`], [`PairGeometry<L, N>`]): a 3D record has
 //! three more reals to gather (one more transposed row), the loops are otherwise the same.
 //!
-//! Two loops, chosen once per pass by [`Isa::detect`]:
+//! Three loops, chosen once per run by [`Isa::detect_for`] (or by the caller):
 //! - scalar ([`add_scalar`]): one list entry at a time, skipping entries outside the support,
 //!   the pair term instantiated with `L = f64`;
 //! - AVX2 (x86-64 CPUs that have it, detected at run time): a particle's Verlet list is walked
@@ -15,11 +15,19 @@
 //!   the same function, so the same IEEE operations lane by lane — with `(W'/r) V_j` set to
 //!   zero for entries outside the support, and its results are added to the sums **one lane
 //!   after the other, in list order**, exactly as the scalar loop adds them. The 0–3 entries
-//!   after the last full chunk go through the scalar loop.
+//!   after the last full chunk go through the scalar loop;
+//! - AVX-512 (eight entries at a time, [`F64x8`](crate::simd::F64x8); see its module below).
+//!
+//! Each loop is compiled twice, once per arithmetic of the `multiply_add` parameter
+//! ([`MulAdd`]: `Separate` rounds `a · b + c` twice, `Fused` once): the pair terms, the kernel
+//! and `|r_ij|²` are instantiated with it, and the loops of the fused arithmetic are compiled
+//! with the `fma` target feature (AVX2 + FMA, AVX-512, and the scalar loop where the CPU has
+//! FMA), so that `mul_add` is one `vfmadd` in every lane type.
 //!
 //! That keeps the results bitwise equal to the scalar loop that skips out-of-support entries:
 //! every term of an in-support pair is the same IEEE operations on the same operands (one
-//! generic function, no FMA contraction, correctly rounded `sqrt` and division), and a masked
+//! generic function; fused multiply–adds exactly where the source writes `M::mul_add` and
+//! `M` is `Fused`, no contraction otherwise; correctly rounded `sqrt` and division), and a masked
 //! entry contributes `±0.0`, which leaves a sum that started at `+0.0` unchanged (in
 //! round-to-nearest, `x + ±0 = x` for every `x ≠ −0`, and such a sum is never `−0`). So the
 //! summed set and order are those of the canonical list, independent of the skin, the rebuild
@@ -29,7 +37,7 @@
 use crate::dim::{Dim, Dims, FixedArray, VectorOf};
 use crate::kernel::Kernel;
 use crate::math::Real;
-use crate::simd::{LVec, Lane};
+use crate::simd::{LVec, Lane, MulAdd};
 
 /// List entries processed side by side by the AVX2 loop.
 pub const LANES: usize = 4;
@@ -95,12 +103,18 @@ pub struct PairGeometry<L, const N: usize = 2> {
 pub trait PairTerms<const N: usize> {
     /// The terms of one pair (or of one pair per lane).
     type Out<L: Lane>: FixedArray<L>;
-    /// The terms of one pair (or of one pair per lane).
-    fn terms<L: Lane>(&self, g: &PairGeometry<L, N>, nb: &Neighbour<L, N>) -> Self::Out<L>;
+    /// The terms of one pair (or of one pair per lane), every `a · b + c` in the arithmetic
+    /// `M` ([`MulAdd`]).
+    fn terms<M: MulAdd, L: Lane>(
+        &self,
+        g: &PairGeometry<L, N>,
+        nb: &Neighbour<L, N>,
+    ) -> Self::Out<L>;
 }
 
 /// The neighbours in `list` that lie inside the support of a particle at `r_i`, in list
-/// order, with `r_ij = r_i − r_j` and `|r_ij|²`. The one place where the passes drop the
+/// order, with `r_ij = r_i − r_j` and `|r_ij|²` (the separate arithmetic). With the scalar
+/// pair loop (which does the same for its arithmetic), the one place where the passes drop the
 /// Verlet skin's out-of-support entries (so the summed set does not depend on when the lists
 /// were built).
 #[inline(always)]
@@ -123,9 +137,13 @@ where
 }
 
 /// Scalar loop (the reference): adds the terms of `list`'s in-support entries to `acc`, in
-/// list order.
+/// list order, in the arithmetic `M` (`_m` only names it). With [`Fused`] it runs compiled
+/// with the `fma` target feature where the CPU has FMA (one `vfmadd` per `f64::mul_add`);
+/// on a CPU without FMA `f64::mul_add` is the C library's `fma`, the same correctly rounded
+/// result, slowly — so a fused run gives the same bits on any CPU.
 #[inline(always)]
-pub fn add_scalar<const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
+pub fn add_scalar<M: MulAdd, const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
+    _m: M,
     k: &Kr,
     records: &[Packed<N>],
     list: &[u32],
@@ -135,11 +153,78 @@ pub fn add_scalar<const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
 ) where
     Dims<N>: Dim,
 {
-    for (nb, r_ij, r2) in within_support(records, list, r_i, k.support_sq()) {
+    #[cfg(target_arch = "x86_64")]
+    if M::FUSED && has_fma() {
+        // SAFETY: the CPU has FMA (checked at run time just above).
+        return unsafe { scalar_fma::add(k, records, list, r_i, t, acc) };
+    }
+    scalar_loop::<M, N, Kr, T>(k, records, list, r_i, t, acc)
+}
+
+/// Whether the running CPU has FMA (cached by `std`, a load and a test).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn has_fma() -> bool {
+    std::arch::is_x86_feature_detected!("fma")
+}
+
+/// The scalar loop compiled with FMA.
+#[cfg(target_arch = "x86_64")]
+mod scalar_fma {
+    use super::{Packed, PairTerms};
+    use crate::dim::{Dim, Dims, VectorOf};
+    use crate::kernel::Kernel;
+    use crate::math::Real;
+    use crate::simd::Fused;
+
+    /// [`super::add_scalar`] with [`Fused`], for CPUs with FMA.
+    #[target_feature(enable = "fma")]
+    pub(super) unsafe fn add<const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
+        k: &Kr,
+        records: &[Packed<N>],
+        list: &[u32],
+        r_i: VectorOf<N>,
+        t: &T,
+        acc: &mut T::Out<Real>,
+    ) where
+        Dims<N>: Dim,
+    {
+        super::scalar_loop::<Fused, N, Kr, T>(k, records, list, r_i, t, acc)
+    }
+}
+
+/// The body of [`add_scalar`], compiled into its caller (and so with the caller's target
+/// features: the vector loops run their tails through it).
+#[inline(always)]
+fn scalar_loop<M: MulAdd, const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
+    k: &Kr,
+    records: &[Packed<N>],
+    list: &[u32],
+    r_i: VectorOf<N>,
+    t: &T,
+    acc: &mut T::Out<Real>,
+) where
+    Dims<N>: Dim,
+{
+    use crate::dim::Vector;
+    let support_sq = k.support_sq();
+    for &j in list {
+        let nb = &records[j as usize];
+        let r_ij = r_i - nb.pos;
+        // `|r_ij|²` as the vector loops compute it (with `Separate` glam's `x·x + y·y [+ z·z]`,
+        // the same operations).
+        let r2 = if M::FUSED {
+            LVec::of(r_ij).dot_as::<M>(LVec::of(r_ij))
+        } else {
+            r_ij.length_squared()
+        };
+        if !(r2 < support_sq) {
+            continue;
+        }
         let g = PairGeometry {
             r_ij: LVec::of(r_ij),
             r2,
-            fv: k.derivative_over_r_inside(r2.sqrt()) * nb.vol,
+            fv: k.derivative_over_r_inside_as::<M, Real>(r2.sqrt()) * nb.vol,
         };
         let n = Neighbour {
             vel: LVec::of(nb.vel),
@@ -147,7 +232,7 @@ pub fn add_scalar<const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
             rho: nb.rho,
             vol: nb.vol,
         };
-        let out = t.terms(&g, &n);
+        let out = t.terms::<M, Real>(&g, &n);
         let (acc, out) = (acc.as_mut(), out.as_ref());
         for c in 0..out.len() {
             acc[c] += out[c];
@@ -170,24 +255,42 @@ impl Isa {
     /// Every loop.
     pub const ALL: [Isa; 3] = [Isa::Avx512, Isa::Avx2, Isa::Scalar];
 
-    /// The default loop: AVX2 where the CPU has it, else scalar. AVX-512 is not the default
-    /// although it is 8 lanes wide: on the one AVX-512 CPU measured it was 10–20 % slower than
-    /// AVX2 (docs/performance.md, "AVX-512"); pick it with [`crate::Simulation::set_isa`].
+    /// The default loop of the separate arithmetic ([`Isa::detect_for`]`(false)`).
     pub fn detect() -> Self {
-        if Isa::Avx2.available() {
+        Self::detect_for(false)
+    }
+
+    /// The default loop for the arithmetic of `multiply_add` (`fused`: [`Fused`]): AVX2
+    /// where the CPU has it (and FMA, for the fused arithmetic), else scalar. AVX-512 is not
+    /// the default although it is 8 lanes wide: on the one AVX-512 CPU measured it was slower
+    /// than AVX2 (docs/performance.md, "AVX-512 and FMA"); pick it with
+    /// [`crate::Simulation::set_isa`].
+    pub fn detect_for(fused: bool) -> Self {
+        if Isa::Avx2.available_for(fused) {
             Isa::Avx2
         } else {
             Isa::Scalar
         }
     }
 
-    /// Whether the running CPU can run this loop (checked at run time).
+    /// Whether the running CPU can run this loop in the separate arithmetic (checked at run
+    /// time).
     pub fn available(self) -> bool {
+        self.available_for(false)
+    }
+
+    /// Whether the running CPU can run this loop in the arithmetic of `multiply_add`
+    /// (`fused`: the vector loops need FMA too; the scalar loop runs everywhere, see
+    /// [`add_scalar`]).
+    pub fn available_for(self, fused: bool) -> bool {
         match self {
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            Isa::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("fma")
+            }
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2") && (!fused || has_fma()),
             Isa::Scalar => true,
             #[allow(unreachable_patterns)]
             _ => false,
@@ -209,11 +312,12 @@ impl Isa {
     }
 }
 
-/// The sums of `t` over `list`, with the loop `isa` names; bitwise the same for every
-/// `isa`.
+/// The sums of `t` over `list`, with the loop `isa` names, in the arithmetic `m`
+/// ([`Separate`] or [`Fused`]); bitwise the same for every `isa` within one arithmetic.
 #[inline(always)]
-pub fn sums<const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
+pub fn sums<M: MulAdd, const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
     isa: Isa,
+    m: M,
     k: &Kr,
     records: &[Packed<N>],
     list: &[u32],
@@ -226,13 +330,16 @@ where
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Isa::Avx512` and `Isa::Avx2` reach the loops only after the run-time
-        // check (`Isa::detect`, or `Isa::available` where a caller picks the loop).
-        Isa::Avx512 => unsafe { avx512::sums(k, records, list, r_i, t) },
+        // check (`Isa::detect_for`, or `Isa::available_for` where a caller picks the loop,
+        // which for the fused arithmetic includes FMA).
+        Isa::Avx512 => unsafe { avx512::sums::<M, N, Kr, T>(k, records, list, r_i, t) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 if M::FUSED => unsafe { avx2::sums_fused(k, records, list, r_i, t) },
         #[cfg(target_arch = "x86_64")]
         Isa::Avx2 => unsafe { avx2::sums(k, records, list, r_i, t) },
         _ => {
             let mut acc = T::Out::<Real>::filled(0.0);
-            add_scalar(k, records, list, r_i, t, &mut acc);
+            add_scalar(m, k, records, list, r_i, t, &mut acc);
             acc
         }
     }
@@ -248,7 +355,7 @@ mod avx2 {
     use crate::dim::{Dim, Dims, FixedArray, VectorOf};
     use crate::kernel::Kernel;
     use crate::math::{LaneArith, Real};
-    use crate::simd::{F64x4, LVec, Lane};
+    use crate::simd::{F64x4, Fused, LVec, Lane, MulAdd, Separate};
     use std::arch::x86_64::*;
 
     // The loads below read a record as 4-wide rows of consecutive reals: in 2D
@@ -321,9 +428,39 @@ mod avx2 {
     /// with its correction).
     const GROUPS: usize = 6;
 
-    /// See [`super::sums`]; the same terms, four entries at a time.
+    /// See [`super::sums`]; the same terms, four entries at a time, separate arithmetic.
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn sums<const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
+        k: &Kr,
+        records: &[Packed<N>],
+        list: &[u32],
+        r_i: VectorOf<N>,
+        t: &T,
+    ) -> T::Out<Real>
+    where
+        Dims<N>: Dim,
+    {
+        body::<Separate, N, Kr, T>(k, records, list, r_i, t)
+    }
+
+    /// [`sums`] in the fused arithmetic (CPUs with AVX2 and FMA).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn sums_fused<const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
+        k: &Kr,
+        records: &[Packed<N>],
+        list: &[u32],
+        r_i: VectorOf<N>,
+        t: &T,
+    ) -> T::Out<Real>
+    where
+        Dims<N>: Dim,
+    {
+        body::<Fused, N, Kr, T>(k, records, list, r_i, t)
+    }
+
+    /// The loop of [`sums`] and [`sums_fused`], compiled into each.
+    #[inline(always)]
+    unsafe fn body<M: MulAdd, const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
         k: &Kr,
         records: &[Packed<N>],
         list: &[u32],
@@ -346,9 +483,10 @@ mod avx2 {
             let f = gather(records, j);
             let field = |c: usize| F64x4(f[c]);
             let r_ij = ri - LVec(std::array::from_fn(field));
-            let r2 = r_ij.dot(r_ij);
+            let r2 = r_ij.dot_as::<M>(r_ij);
             let vol = field(3 * N + 1);
-            let fv = (k.derivative_over_r_inside(r2.sqrt()) * vol).keep_where_lt(r2, support_sq);
+            let fv = (k.derivative_over_r_inside_as::<M, F64x4>(r2.sqrt()) * vol)
+                .keep_where_lt(r2, support_sq);
             let g = PairGeometry { r_ij, r2, fv };
             let nb = Neighbour {
                 vel: LVec(std::array::from_fn(|c| field(N + c))),
@@ -356,7 +494,7 @@ mod avx2 {
                 rho: field(3 * N),
                 vol,
             };
-            let out = t.terms(&g, &nb);
+            let out = t.terms::<M, F64x4>(&g, &nb);
             let out = out.as_ref();
             for (q, a) in acc.iter_mut().enumerate().take(groups) {
                 let c = 4 * q;
@@ -376,7 +514,7 @@ mod avx2 {
         for (q, a) in acc.iter().enumerate().take(groups) {
             s.as_mut()[4 * q..4 * q + 4].copy_from_slice(&F64x4(*a).to_array());
         }
-        super::add_scalar(k, records, rest, r_i, t, &mut s);
+        super::scalar_loop::<M, N, Kr, T>(k, records, rest, r_i, t, &mut s);
         s
     }
 }
@@ -395,7 +533,7 @@ mod avx512 {
     use crate::dim::{Dim, Dims, FixedArray, VectorOf};
     use crate::kernel::Kernel;
     use crate::math::{LaneArith, Real};
-    use crate::simd::{F64x8, LVec, Lane};
+    use crate::simd::{F64x8, LVec, Lane, MulAdd};
     use std::arch::x86_64::*;
 
     const W: usize = 8;
@@ -492,7 +630,7 @@ mod avx512 {
     /// above their `r²` add `±0.0`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    unsafe fn chunk<const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
+    unsafe fn chunk<M: MulAdd, const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
         k: &Kr,
         records: &[Packed<N>],
         j: &[u32; W],
@@ -521,9 +659,10 @@ mod avx512 {
         }
         let field = |c: usize| F64x8(f[c]);
         let r_ij = ri - LVec(std::array::from_fn(field));
-        let r2 = r_ij.dot(r_ij);
+        let r2 = r_ij.dot_as::<M>(r_ij);
         let vol = field(3 * N + 1);
-        let fv = (k.derivative_over_r_inside(r2.sqrt()) * vol).keep_where_lt(r2, limit);
+        let fv =
+            (k.derivative_over_r_inside_as::<M, F64x8>(r2.sqrt()) * vol).keep_where_lt(r2, limit);
         let g = PairGeometry { r_ij, r2, fv };
         let nb = Neighbour {
             vel: LVec(std::array::from_fn(|c| field(N + c))),
@@ -531,7 +670,7 @@ mod avx512 {
             rho: field(3 * N),
             vol,
         };
-        let out = t.terms(&g, &nb);
+        let out = t.terms::<M, F64x8>(&g, &nb);
         let out = out.as_ref();
         let n_terms = out.len();
         let groups = n_terms / 4;
@@ -549,9 +688,12 @@ mod avx512 {
         }
     }
 
-    /// See [`super::sums`]; the same terms, eight entries at a time.
-    #[target_feature(enable = "avx512f,avx2")]
-    pub(super) unsafe fn sums<const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
+    /// See [`super::sums`]; the same terms, eight entries at a time, in the arithmetic `M`
+    /// (compiled with FMA, which every AVX-512F CPU has and [`super::Isa::available_for`]
+    /// checks; Rust contracts no `a * b + c` by itself, so [`crate::simd::Separate`] stays
+    /// two roundings).
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) unsafe fn sums<M: MulAdd, const N: usize, Kr: Kernel<Dims<N>>, T: PairTerms<N>>(
         k: &Kr,
         records: &[Packed<N>],
         list: &[u32],
@@ -572,7 +714,7 @@ mod avx512 {
         let full = F64x8::splat(support_sq);
         for j in chunks {
             let j: &[u32; W] = j.try_into().unwrap();
-            chunk(k, records, j, ri, full, t, &mut acc, &mut single);
+            chunk::<M, N, Kr, T>(k, records, j, ri, full, t, &mut acc, &mut single);
         }
         if rest.len() > TAIL_SCALAR_UP_TO {
             // Unused lanes repeat the first entry and get a limit no r² is below.
@@ -581,7 +723,7 @@ mod avx512 {
             let limit: [Real; W] =
                 std::array::from_fn(|l| if l < rest.len() { support_sq } else { -1.0 });
             let limit = F64x8(_mm512_loadu_pd(limit.as_ptr()));
-            chunk(k, records, &j, ri, limit, t, &mut acc, &mut single);
+            chunk::<M, N, Kr, T>(k, records, &j, ri, limit, t, &mut acc, &mut single);
         }
         let mut s = single;
         for (q, a) in acc.iter().enumerate().take(n_terms / 4) {
@@ -590,7 +732,7 @@ mod avx512 {
             s.as_mut()[4 * q..4 * q + 4].copy_from_slice(&v);
         }
         if rest.len() <= TAIL_SCALAR_UP_TO {
-            super::add_scalar(k, records, rest, r_i, t, &mut s);
+            super::scalar_loop::<M, N, Kr, T>(k, records, rest, r_i, t, &mut s);
         }
         s
     }

@@ -79,8 +79,8 @@ pub use error::{ConfigError, Diverged, DivergenceKind};
 pub use math::{Real, Vec2};
 pub use outflow::{OpenFaces, Outflow};
 pub use params::{
-    DensityDiffusion, Integrator, KernelKind, ParamValue, Params, Selector, Shifting, Viscosity,
-    WallModel,
+    DensityDiffusion, Integrator, KernelKind, MultiplyAdd, ParamValue, Params, Selector, Shifting,
+    Viscosity, WallModel,
 };
 pub use physics::damping::DampingZone;
 pub use simulation::{InitialState, Simulation};

@@ -812,6 +812,18 @@ selector! {
     }
 }
 
+selector! {
+    /// How the pair terms evaluate `a · b + c` (`multiply_add`; [`crate::simd::MulAdd`]).
+    pub enum MultiplyAdd {
+        /// Product and sum rounded separately (two roundings): the arithmetic of every result
+        /// before this choice existed.
+        Separate = "separate",
+        /// Fused multiply–add, one rounding (IEEE 754 fusedMultiplyAdd; hardware FMA where
+        /// the CPU has it, the C library's exact `fma` otherwise).
+        Fused = "fused",
+    }
+}
+
 /// Whether a parameter changes results or only speed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Group {
@@ -1026,6 +1038,13 @@ params! {
     /// Correct density and velocity to first order for the shift, `ρ += ∇ρ·δr`,
     /// `u += (∇u) δr` (renormalised gradients; Sun et al. 2017 leave them uncorrected).
     shifting_correction: bool = false, unit "", Physics, Rule::Any;
+    /// Arithmetic of the neighbour loops' pair terms (kernel, continuity, δ-term, viscosity):
+    /// "separate" rounds every product and sum; "fused" evaluates each `a·b + c` as one fused
+    /// multiply–add (one rounding: fewer instructions on CPUs with FMA). A physics parameter
+    /// because it changes results at round-off (every neighbour loop — scalar, AVX2,
+    /// AVX-512 — gives the same bits within one choice, on any CPU); docs/performance.md
+    /// "AVX-512 and FMA".
+    multiply_add: MultiplyAdd = MultiplyAdd::Separate, unit "", Physics, Rule::Any;
     /// Verlet skin of the neighbour lists as a fraction of the support `2h` (0: rebuild the
     /// lists at every evaluation). Speed only: results are bitwise identical for any value.
     neighbor_skin: Real = 0.1, unit "", Speed, Rule::Closed(0.0, 1.0);

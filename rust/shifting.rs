@@ -61,7 +61,7 @@ use crate::lanes::{self, Neighbour, PairGeometry, PairTerms};
 use crate::math::Real;
 use crate::params::{DensityDiffusion, Shifting};
 use crate::physics::renormalisation::{self, correction_matrix_given};
-use crate::simd::Lane;
+use crate::simd::{Lane, MulAdd, Separate};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -196,7 +196,11 @@ where
 {
     type Out<L: Lane> = <Dims<N> as Dim>::SymAndThreeVectors<L>;
     #[inline(always)]
-    fn terms<L: Lane>(&self, g: &PairGeometry<L, N>, nb: &Neighbour<L, N>) -> Self::Out<L> {
+    fn terms<M: MulAdd, L: Lane>(
+        &self,
+        g: &PairGeometry<L, N>,
+        nb: &Neighbour<L, N>,
+    ) -> Self::Out<L> {
         let mut out = Self::Out::<L>::filled(L::splat(0.0));
         self.write(g, nb, out.as_mut());
         out
@@ -216,7 +220,11 @@ where
 {
     type Out<L: Lane> = <Dims<N> as Dim>::SymThreeVectorsAndMatrix<L>;
     #[inline(always)]
-    fn terms<L: Lane>(&self, g: &PairGeometry<L, N>, nb: &Neighbour<L, N>) -> Self::Out<L> {
+    fn terms<M: MulAdd, L: Lane>(
+        &self,
+        g: &PairGeometry<L, N>,
+        nb: &Neighbour<L, N>,
+    ) -> Self::Out<L> {
         let mut out = Self::Out::<L>::filled(L::splat(0.0));
         let o = out.as_mut();
         self.0.write(g, nb, o);
@@ -284,10 +292,10 @@ pub(crate) fn stage_pass<const N: usize, K: Kernel<Dims<N>>>(
             let corrected;
             let plain;
             let t: &[Real] = if correct {
-                corrected = lanes::sums(isa, k, records, list, me.pos, &Corrected(terms));
+                corrected = lanes::sums(isa, Separate, k, records, list, me.pos, &Corrected(terms));
                 corrected.as_ref()
             } else {
-                plain = lanes::sums(isa, k, records, list, me.pos, &terms);
+                plain = lanes::sums(isa, Separate, k, records, list, me.pos, &terms);
                 plain.as_ref()
             };
             let at = |from: usize| VectorOf::<N>::from_fn(|c| t[from + c]);

@@ -4,16 +4,22 @@
 //! instantiated with `L = f64` for the scalar loop (one neighbour at a time) and with
 //! [`F64x4`] for the AVX2 loop (four neighbours side by side); [`crate::lanes`] gathers the
 //! operands and adds the results in list order. Because both instances run the very same
-//! sequence of IEEE operations — `+ − × ÷ √` correctly rounded, no fused multiply–add, no
-//! reassociation — the vector loop equals the scalar loop bit for bit by construction.
+//! sequence of IEEE operations — `+ − × ÷ √` correctly rounded, no reassociation, and a fused
+//! multiply–add exactly where the source asks for one — the vector loop equals the scalar loop
+//! bit for bit by construction.
 //!
-//! A new instruction set is one more type implementing [`Lane`] (an 8-wide AVX-512 `__m512d`,
-//! say) plus its gather/accumulate loop in [`crate::lanes`]; a fused multiply–add would be an
-//! explicit, opt-in operation of the trait (it rounds once instead of twice, so it changes
-//! results and must never be implied by `a * b + c`).
+//! Fused multiply–add is explicit and opt-in: [`LaneArith::mul_add`] rounds once (`f64::mul_add`,
+//! `_mm256_fmadd_pd`, `_mm512_fmadd_pd`), and the pair terms write every `a · b + c` as
+//! `M::mul_add(a, b, c)` with `M: `[`MulAdd`] chosen at compile time ([`Separate`]: two
+//! roundings, the arithmetic of the default `multiply_add = "separate"`; [`Fused`]: one).
+//! Rust never contracts `a * b + c` by itself, so [`Separate`] is exactly that.
+//!
+//! A new instruction set is one more type implementing [`Lane`] plus its gather/accumulate
+//! loop in [`crate::lanes`] ([`F64x4`] AVX2, [`F64x8`] AVX-512).
 
 use crate::dim::{Dim, Dims, Vector, VectorOf};
-use crate::math::{LaneArith, Real};
+use crate::math::Real;
+pub use crate::math::{Fused, LaneArith, MulAdd, Separate};
 use std::ops::{Add, Div, Sub};
 
 /// A number, or a vector of numbers computed side by side ("lanes"), with the operations the
@@ -60,9 +66,16 @@ impl<L: Lane, const D: usize> LVec<L, D> {
     /// `Σ_k a_k b_k`, in component order.
     #[inline(always)]
     pub fn dot(self, o: Self) -> L {
+        self.dot_as::<Separate>(o)
+    }
+
+    /// `Σ_k a_k b_k`, in component order, in the arithmetic `M`: `s = a_0 b_0`, then
+    /// `s = M::mul_add(a_k, b_k, s)` (with [`Separate`] exactly [`LVec::dot`]).
+    #[inline(always)]
+    pub fn dot_as<M: MulAdd>(self, o: Self) -> L {
         let mut s = self.0[0] * o.0[0];
         for k in 1..D {
-            s = s + self.0[k] * o.0[k];
+            s = M::mul_add(self.0[k], o.0[k], s);
         }
         s
     }
@@ -162,11 +175,17 @@ mod avx2 {
     pub struct F64x4(pub __m256d);
 
     // SAFETY (every `unsafe` block below): AVX intrinsics on values only, no memory access;
-    // a `F64x4` exists only on a CPU with AVX2 (see the type's documentation).
+    // a `F64x4` exists only on a CPU with AVX2 (see the type's documentation), and its
+    // `mul_add` is reached only through `Fused`, whose AVX2 loop runs after FMA was detected.
     impl LaneArith for F64x4 {
         #[inline(always)]
         fn splat(x: Real) -> Self {
             Self(unsafe { _mm256_set1_pd(x) })
+        }
+        /// `vfmadd`: only inside functions compiled with `fma` (the AVX2 + FMA loop).
+        #[inline(always)]
+        fn mul_add(self, b: Self, c: Self) -> Self {
+            Self(unsafe { _mm256_fmadd_pd(self.0, b.0, c.0) })
         }
     }
 
@@ -252,6 +271,11 @@ mod avx512 {
         #[inline(always)]
         fn splat(x: Real) -> Self {
             Self(unsafe { _mm512_set1_pd(x) })
+        }
+        /// `vfmadd` (every AVX-512F CPU has FMA; the loop is compiled with it).
+        #[inline(always)]
+        fn mul_add(self, b: Self, c: Self) -> Self {
+            Self(unsafe { _mm512_fmadd_pd(self.0, b.0, c.0) })
         }
     }
 

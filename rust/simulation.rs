@@ -987,18 +987,30 @@ where
         self
     }
 
-    /// Picks the neighbour loop (default: [`Isa::detect`], AVX2 where the CPU has it). Speed
-    /// only: every loop gives bitwise the same results. Refuses a loop the CPU cannot run.
+    /// Picks the neighbour loop (default: [`Isa::detect_for`] the arithmetic of
+    /// `multiply_add`, AVX2 where the CPU has it). Speed only: every loop gives bitwise the
+    /// same results. Refuses a loop the CPU cannot run (with `multiply_add = "fused"` the
+    /// vector loops need FMA too).
     pub fn set_isa(&mut self, isa: Isa) -> Result<(), ConfigError> {
-        if !isa.available() {
+        let fused = self.model.params.multiply_add == crate::params::MultiplyAdd::Fused;
+        if !isa.available_for(fused) {
             let have: Vec<&str> = Isa::ALL
                 .into_iter()
-                .filter(|i| i.available())
+                .filter(|i| i.available_for(fused))
                 .map(Isa::name)
                 .collect();
+            let with = if fused {
+                " with multiply_add = 'fused'"
+            } else {
+                ""
+            };
             return Err(ConfigError::new(
                 "simd",
-                format!("got '{}'; this CPU runs {}", isa.name(), have.join(", ")),
+                format!(
+                    "got '{}'; this CPU runs {}{with}",
+                    isa.name(),
+                    have.join(", ")
+                ),
             ));
         }
         self.model.isa = isa;

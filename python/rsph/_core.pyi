@@ -61,6 +61,7 @@ class SolverParams:
     shifting_r: float
     shifting_max: float
     shifting_correction: bool
+    multiply_add: str
     neighbor_skin: float
     reorder_every: int
     threads: int | None

@@ -466,7 +466,9 @@ class Simulation:
 
     def set_simd(self, name: str) -> None:
         """Run the neighbour loop ``name`` from the next step on. Speed only: every loop gives
-        bitwise the same results. Raises :class:`ConfigError` for one this CPU lacks."""
+        bitwise the same results (within the ``multiply_add`` arithmetic, a solver parameter).
+        Raises :class:`ConfigError` for one this CPU lacks (with ``multiply_add="fused"`` the
+        vector loops need FMA too)."""
         self._core.set_simd(name)
 
     def neighbor_list_stats(self) -> tuple[int, int]:

@@ -8,7 +8,9 @@ solver's heap bytes per particle and the process's peak resident memory, and rig
 evaluations per second (two per predictor–corrector step, four per RK4 step), and the CPU time
 of the timed steps (user + system, all threads: particle-steps per CPU-second is the figure
 machine load disturbs least; on an idle machine wall time x threads is close to it). ``--simd
-avx512,avx2 --rounds 5`` times several neighbour loops on the same run, interleaved.
+avx512,avx2 --rounds 5`` times several neighbour loops on the same run, interleaved; a loop
+named ``LOOP+fma`` (``avx2+fma``, ``avx512+fma``, ``scalar+fma``) runs with the solver parameter
+``multiply_add = "fused"`` on a second simulation of the same case, interleaved with the rest.
 """
 
 from __future__ import annotations
@@ -60,15 +62,30 @@ def bench(
     AVX2 where the CPU has it). With several, each of ``rounds`` rounds times ``steps`` steps
     with every loop in turn, in alternating order (ABBA…), on the same simulation, so that
     machine load and the state's evolution fall on all loops alike; results do not depend on
-    the loop (bitwise), only speed does. The top-level figures are the first loop's median
-    round; ``loops`` has every loop's rounds and medians. ``dim = 3`` times the case's 3D
-    analogue (``scenarios.get(case, dim=3)``).
+    the loop (bitwise), only speed does. A name ``LOOP+fma`` times ``LOOP`` with
+    ``multiply_add = "fused"`` (a result-changing solver parameter, so on a second simulation
+    of the same case, built and warmed up alike; its state differs from the first one's at
+    round-off). The top-level figures are the first loop's median round; ``loops`` has every
+    loop's rounds and medians. ``dim = 3`` times the case's 3D analogue
+    (``scenarios.get(case, dim=3)``).
     """
     sc = scenarios.get(case, dx=dx, h_factor=h_factor, dim=dim)
-    sim = sc.build(threads=threads)
-    loops = list(simd) if simd else [sim.simd]
+    sims = {"separate": sc.build(threads=threads)}
+    loops = list(simd) if simd else [sims["separate"].simd]
+
+    def split(name: str) -> tuple[str, str]:
+        base, fma, rest = name.partition("+fma")
+        if rest:
+            raise _core.ConfigError(f"simd: got {name!r}; a loop name, optionally + '+fma'")
+        return base, ("fused" if fma else "separate")
+
     for name in loops:
-        sim.set_simd(name)  # refuses a loop this CPU lacks, before any timing
+        base, arith = split(name)
+        if arith not in sims:
+            sc_fused = scenarios.get(case, dx=dx, h_factor=h_factor, dim=dim, multiply_add=arith)
+            sims[arith] = sc_fused.build(threads=threads)
+        sims[arith].set_simd(base)  # refuses a loop this CPU lacks, before any timing
+    sim = sims[split(loops[0])[1]]
     rhs_per_step = sim.solver_params.evaluations_per_step
     n_fluid, n_wall = sim.n_fluid, sim.n_wall
     n = n_fluid + n_wall
@@ -76,12 +93,17 @@ def bench(
         # About 10–20 s at the speeds this solver reaches on two cores.
         steps = int(min(2000, max(20, round(3.0e7 / n))))
     warmup = max(5, steps // 5)
-    sim.set_simd(loops[0])
-    sim.step(warmup)
+    for name in loops:
+        base, arith = split(name)
+        if sims[arith].n_steps == 0:
+            sims[arith].set_simd(base)
+            sims[arith].step(warmup)
     timed: dict[str, list[dict[str, Any]]] = {name: [] for name in loops}
     for k in range(max(1, rounds)):
         for name in loops if k % 2 == 0 else loops[::-1]:
-            sim.set_simd(name)
+            base, arith = split(name)
+            sim = sims[arith]
+            sim.set_simd(base)
             before = sim.stage_times()
             cpu0 = _cpu_seconds()
             t0 = time.perf_counter()
@@ -103,6 +125,7 @@ def bench(
     def median_round(rs: list[dict[str, Any]]) -> dict[str, Any]:
         return sorted(rs, key=lambda r: r["wall_time_s"])[(len(rs) - 1) // 2]
 
+    sim = sims[split(loops[0])[1]]
     first = median_round(timed[loops[0]])
     wall = first["wall_time_s"]
     heap = sim.heap_bytes()
@@ -134,6 +157,7 @@ def bench(
         "rsph_version": __version__,
         "cpu": _cpu_model(),
         "simd": loops[0],
+        "multiply_add": str(sim.params["multiply_add"]),
         "loops": {
             name: {
                 "median_particle_steps_per_s": median_round(rs)["particle_steps_per_s"],
@@ -190,7 +214,7 @@ def cli_bench(args: argparse.Namespace) -> int:
         for name, lp in r["loops"].items():
             each = ", ".join(f"{x['particle_steps_per_s'] / 1e6:.3f}" for x in lp["rounds"])
             print(
-                f"  {name:<7} {lp['median_particle_steps_per_s'] / 1e6:.3f} M particle-steps/s, "
+                f"  {name:<10} {lp['median_particle_steps_per_s'] / 1e6:.3f} M particle-steps/s, "
                 f"{lp['median_rhs_per_s']:.1f} RHS/s (rounds: {each})"
             )
     sys.stdout.flush()

@@ -18,7 +18,7 @@
                   --out DIR [--cores N | --scheduler ADDRESS]
     rsph reproduce [--dx DX] [--out DIR] [--no-sweeps] [--cores N | --scheduler ADDRESS]
     rsph bench [--case single] [--dim 3] [--dx 0.005] [--h-factor 2.0] [--steps N]
-               [--threads N] [--simd avx512,avx2] [--rounds N] [--json]
+               [--threads N] [--simd avx2,avx2+fma] [--rounds N] [--json]
 
 ``--dim 3`` selects a case's 3D analogue under the same name (``rsph list --dim 3`` lists them;
 ``kleefsman-3d`` is the 3D form of ``kleefsman-2d``); a ``--config`` file says ``dim = 3``.
@@ -375,8 +375,9 @@ def _parser() -> _Parser:
     b.add_argument("--threads", type=_positive_int, help="solver threads (default: all)")
     b.add_argument(
         "--simd",
-        help="neighbour loops to time, comma-separated (avx512, avx2, scalar; "
-        "default: avx2 where the CPU has it); several are timed in interleaved rounds",
+        help="neighbour loops to time, comma-separated (avx512, avx2, scalar, each optionally "
+        "+fma: with multiply_add=fused; default: avx2 where the CPU has it); several are "
+        "timed in interleaved rounds",
     )
     b.add_argument(
         "--rounds", type=_positive_int, default=1, help="timed rounds per loop (median reported)"

@@ -24,7 +24,7 @@ pub use wendland_c2::WendlandC2;
 pub use wendland_c4::WendlandC4;
 
 use crate::dim::{Dim, Vector};
-use crate::math::{LaneArith, Real};
+use crate::math::{LaneArith, MulAdd, Real, Separate};
 
 /// A radial smoothing kernel with compact support `r < 2h` in dimension `D`.
 pub trait Kernel<D: Dim>: Copy + std::fmt::Debug + Send + Sync + 'static {
@@ -53,11 +53,27 @@ pub trait Kernel<D: Dim>: Copy + std::fmt::Debug + Send + Sync + 'static {
     /// branch, on any lane type (`L = Real` for the scalar path, a SIMD vector for the
     /// lane-parallel one): the neighbour passes' hot path. Equal to
     /// [`Kernel::derivative_over_r`] to round-off; `≈ 0` for `r` rounded up to `2h`.
-    fn derivative_over_r_inside<L: LaneArith>(&self, r: L) -> L;
+    /// [`Kernel::derivative_over_r_inside_as`] with [`Separate`] multiply–adds.
+    #[inline(always)]
+    fn derivative_over_r_inside<L: LaneArith>(&self, r: L) -> L {
+        self.derivative_over_r_inside_as::<Separate, L>(r)
+    }
+
+    /// [`Kernel::derivative_over_r_inside`] with every `a · b + c` of the polynomial
+    /// evaluated as `M::mul_add(a, b, c)` ([`MulAdd`]): with [`Separate`] bit for bit the
+    /// form written out in the kernel's docs, with [`crate::math::Fused`] rounded once.
+    fn derivative_over_r_inside_as<M: MulAdd, L: LaneArith>(&self, r: L) -> L;
+
+    /// [`Kernel::value_inside_as`] with [`Separate`] multiply–adds.
+    #[inline(always)]
+    fn value_inside<L: LaneArith>(&self, r: L) -> L {
+        self.value_inside_as::<Separate, L>(r)
+    }
 
     /// `W(r)` for pairs inside the support, without a branch, on any lane type (as
-    /// [`Kernel::derivative_over_r_inside`]); equal to [`Kernel::value`] to round-off.
-    fn value_inside<L: LaneArith>(&self, r: L) -> L;
+    /// [`Kernel::derivative_over_r_inside`], multiply–adds in the arithmetic `M`); equal to
+    /// [`Kernel::value`] to round-off.
+    fn value_inside_as<M: MulAdd, L: LaneArith>(&self, r: L) -> L;
 
     /// `∇_i W_ij = W'(r) r_ij / r` for `r_ij = r_i − r_j`, `|r_ij| = r` (zero for `r ≤ 0`).
     #[inline]
@@ -74,6 +90,7 @@ mod tests {
     //! Properties every kernel must have, checked for each kernel in 2D and 3D.
     use super::*;
     use crate::dim::{D2, D3};
+    use crate::math::Fused;
     use crate::math::PI;
 
     /// `∫ W dV` by the midpoint rule on a lattice of spacing `2h/n` over the positive orthant
@@ -253,6 +270,9 @@ mod tests {
         fn splat(x: Real) -> Self {
             Four([x; 4])
         }
+        fn mul_add(self, b: Self, c: Self) -> Self {
+            Four(std::array::from_fn(|l| self.0[l].mul_add(b.0[l], c.0[l])))
+        }
     }
 
     fn check_lanes_equal_scalar<D: Dim, K: Kernel<D>>() {
@@ -261,9 +281,19 @@ mod tests {
             let r: [Real; 4] = std::array::from_fn(|l| k.support() * (4 * i + l) as Real / 1000.0);
             let v = k.derivative_over_r_inside(Four(r));
             let w = k.value_inside(Four(r));
+            let vf = k.derivative_over_r_inside_as::<Fused, _>(Four(r));
+            let wf = k.value_inside_as::<Fused, _>(Four(r));
             for l in 0..4 {
                 assert_eq!(v.0[l].to_bits(), k.derivative_over_r_inside(r[l]).to_bits());
                 assert_eq!(w.0[l].to_bits(), k.value_inside(r[l]).to_bits());
+                let dwf = k.derivative_over_r_inside_as::<Fused, _>(r[l]);
+                assert_eq!(vf.0[l].to_bits(), dwf.to_bits());
+                let wfl = k.value_inside_as::<Fused, _>(r[l]);
+                assert_eq!(wf.0[l].to_bits(), wfl.to_bits());
+                // Fused and separate differ at round-off only (a few ulp of the peak).
+                let peak = k.derivative_over_r_inside(0.0).abs();
+                assert!((dwf - v.0[l]).abs() <= 1e-14 * peak, "{}", r[l]);
+                assert!((wfl - w.0[l]).abs() <= 1e-14 * k.value(0.0), "{}", r[l]);
                 // The branch-free value is the value (to round-off) inside the support.
                 if r[l] < k.support() {
                     let want = k.value(r[l]);

@@ -18,7 +18,7 @@
 
 use super::Kernel;
 use crate::dim::{Dim, D2};
-use crate::math::{LaneArith, Real, Vec2, PI};
+use crate::math::{LaneArith, MulAdd, Real, Separate, Vec2, PI};
 use std::marker::PhantomData;
 
 /// Wendland C2 kernel in dimension `D` (2D by default) with smoothing length `h` (support
@@ -115,7 +115,14 @@ impl<D: Dim> WendlandC2<D> {
     /// returns `≈ 0` like the branching form.
     #[inline(always)]
     pub fn derivative_over_r_inside<L: LaneArith>(&self, r: L) -> L {
-        let t = L::splat(1.0) - r * L::splat(self.half_inv_h);
+        self.derivative_over_r_inside_as::<Separate, L>(r)
+    }
+
+    /// [`WendlandC2::derivative_over_r_inside`] with `t = M::mul_add(r, −0.5/h, 1)`
+    /// ([`MulAdd`]; with [`Separate`] bitwise `1 − r · (0.5/h)`: the negation is exact).
+    #[inline(always)]
+    pub fn derivative_over_r_inside_as<M: MulAdd, L: LaneArith>(&self, r: L) -> L {
+        let t = M::mul_add(r, L::splat(-self.half_inv_h), L::splat(1.0));
         L::splat(self.dw_coef) * (t * t * t)
     }
 }
@@ -171,16 +178,17 @@ impl<D: Dim> Kernel<D> for WendlandC2<D> {
         WendlandC2::derivative_over_r(self, r)
     }
     #[inline(always)]
-    fn derivative_over_r_inside<L: LaneArith>(&self, r: L) -> L {
-        WendlandC2::derivative_over_r_inside(self, r)
+    fn derivative_over_r_inside_as<M: MulAdd, L: LaneArith>(&self, r: L) -> L {
+        WendlandC2::derivative_over_r_inside_as::<M, L>(self, r)
     }
-    /// `t = 1 − r · (0.5/h)`, `q = r / h`, then `α t⁴ (2q + 1)`.
+    /// `t = 1 − r · (0.5/h)`, `q = r / h`, then `α t⁴ (2q + 1)` (both `a · b + c` as
+    /// `M::mul_add`).
     #[inline(always)]
-    fn value_inside<L: LaneArith>(&self, r: L) -> L {
-        let t = L::splat(1.0) - r * L::splat(self.half_inv_h);
+    fn value_inside_as<M: MulAdd, L: LaneArith>(&self, r: L) -> L {
+        let t = M::mul_add(r, L::splat(-self.half_inv_h), L::splat(1.0));
         let t2 = t * t;
         let q = r * L::splat(self.inv_h);
-        L::splat(self.alpha) * (t2 * t2) * (L::splat(2.0) * q + L::splat(1.0))
+        L::splat(self.alpha) * (t2 * t2) * M::mul_add(L::splat(2.0), q, L::splat(1.0))
     }
 }
 

@@ -18,7 +18,7 @@
 
 use super::Kernel;
 use crate::dim::{Dim, D2};
-use crate::math::{LaneArith, Real, PI};
+use crate::math::{LaneArith, MulAdd, Real, PI};
 use std::marker::PhantomData;
 
 /// Wendland C4 kernel in dimension `D` (2D by default) with smoothing length `h` (support
@@ -100,20 +100,19 @@ impl<D: Dim> Kernel<D> for WendlandC4<D> {
     }
     /// `t = 1 − r · (0.5/h)`, `q = r / h`, then `α t⁶ (1 + q (3 + 35q/12))`.
     #[inline(always)]
-    fn value_inside<L: LaneArith>(&self, r: L) -> L {
-        let t = L::splat(1.0) - r * L::splat(self.half_inv_h);
+    fn value_inside_as<M: MulAdd, L: LaneArith>(&self, r: L) -> L {
+        let t = M::mul_add(r, L::splat(-self.half_inv_h), L::splat(1.0));
         let t2 = t * t;
         let q = r * L::splat(self.inv_h);
-        L::splat(self.alpha)
-            * (t2 * t2 * t2)
-            * (L::splat(1.0) + q * (L::splat(3.0) + q * L::splat(35.0 / 12.0)))
+        let inner = M::mul_add(q, L::splat(35.0 / 12.0), L::splat(3.0));
+        L::splat(self.alpha) * (t2 * t2 * t2) * M::mul_add(q, inner, L::splat(1.0))
     }
     /// `t = 1 − r · (0.5/h)`, then `dw_coef · (t⁴ · t) · (6 − 5t)` (`1 + 5q/2 = 6 − 5t`).
     #[inline(always)]
-    fn derivative_over_r_inside<L: LaneArith>(&self, r: L) -> L {
-        let t = L::splat(1.0) - r * L::splat(self.half_inv_h);
+    fn derivative_over_r_inside_as<M: MulAdd, L: LaneArith>(&self, r: L) -> L {
+        let t = M::mul_add(r, L::splat(-self.half_inv_h), L::splat(1.0));
         let t2 = t * t;
-        L::splat(self.dw_coef) * (t2 * t2 * t) * (L::splat(6.0) - L::splat(5.0) * t)
+        L::splat(self.dw_coef) * (t2 * t2 * t) * M::mul_add(L::splat(-5.0), t, L::splat(6.0))
     }
 }
 

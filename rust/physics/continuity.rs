@@ -9,11 +9,12 @@
 //! wall compresses fluid that moves into it. The δ-term is added in
 //! [`super::density_diffusion`].
 
-use crate::simd::{LVec, Lane};
+use crate::simd::{LVec, Lane, MulAdd};
 
 /// One neighbour's contribution `u_ij · ∇_i W_ij V_j` (the sum is multiplied by `ρ_i`), given
-/// `gwv = ∇_i W_ij V_j`. Generic over the lane type: this is the code both neighbour loops run.
+/// `gwv = ∇_i W_ij V_j`. Generic over the lane type: this is the code both neighbour loops run
+/// (the dot product's multiply–adds in the arithmetic `M`, [`crate::simd::MulAdd`]).
 #[inline(always)]
-pub fn divergence_pair<L: Lane, const D: usize>(u_ij: LVec<L, D>, gwv: LVec<L, D>) -> L {
-    u_ij.dot(gwv)
+pub fn divergence_pair<M: MulAdd, L: Lane, const D: usize>(u_ij: LVec<L, D>, gwv: LVec<L, D>) -> L {
+    u_ij.dot_as::<M>(gwv)
 }

@@ -36,7 +36,7 @@
 //! exact), so `ψ_ij = (ρ_j − ρ_i) + (½⟨∇ρ⟩ᴸ_i + ½⟨∇ρ⟩ᴸ_j) · r_ij`.
 
 use crate::math::Real;
-use crate::simd::{LVec, Lane};
+use crate::simd::{LVec, Lane, MulAdd, Separate};
 
 /// A density-diffusion pair term `ψ_ij F_ij V_j` (see the module doc).
 pub trait DiffusionTerm: Copy + Send + Sync {
@@ -44,8 +44,22 @@ pub trait DiffusionTerm: Copy + Send + Sync {
     const ACTIVE: bool = true;
     /// Whether the term needs the renormalised density gradient (the gradient pass).
     const NEEDS_GRADIENT: bool;
-    /// `ψ_ij F_ij V_j` for `fv = F_ij V_j`, `r_ij = r_i − r_j`, half gradients `½⟨∇ρ⟩ᴸ`.
+    /// `ψ_ij F_ij V_j` for `fv = F_ij V_j`, `r_ij = r_i − r_j`, half gradients `½⟨∇ρ⟩ᴸ`
+    /// ([`DiffusionTerm::pair_as`] with [`Separate`] multiply–adds).
+    #[inline(always)]
     fn pair<L: Lane, const D: usize>(
+        rho_i: L,
+        rho_j: L,
+        half_grad_i: LVec<L, D>,
+        half_grad_j: LVec<L, D>,
+        r_ij: LVec<L, D>,
+        fv: L,
+    ) -> L {
+        Self::pair_as::<Separate, L, D>(rho_i, rho_j, half_grad_i, half_grad_j, r_ij, fv)
+    }
+    /// [`DiffusionTerm::pair`] with the multiply–adds of its dot product in the arithmetic
+    /// `M` ([`MulAdd`]).
+    fn pair_as<M: MulAdd, L: Lane, const D: usize>(
         rho_i: L,
         rho_j: L,
         half_grad_i: LVec<L, D>,
@@ -62,7 +76,7 @@ pub struct Antuono;
 impl DiffusionTerm for Antuono {
     const NEEDS_GRADIENT: bool = true;
     #[inline(always)]
-    fn pair<L: Lane, const D: usize>(
+    fn pair_as<M: MulAdd, L: Lane, const D: usize>(
         rho_i: L,
         rho_j: L,
         half_grad_i: LVec<L, D>,
@@ -70,7 +84,7 @@ impl DiffusionTerm for Antuono {
         r_ij: LVec<L, D>,
         fv: L,
     ) -> L {
-        let psi = (rho_j - rho_i) + (half_grad_i + half_grad_j).dot(r_ij);
+        let psi = (rho_j - rho_i) + (half_grad_i + half_grad_j).dot_as::<M>(r_ij);
         psi * fv
     }
 }
@@ -82,7 +96,7 @@ pub struct MolteniColagrossi;
 impl DiffusionTerm for MolteniColagrossi {
     const NEEDS_GRADIENT: bool = false;
     #[inline(always)]
-    fn pair<L: Lane, const D: usize>(
+    fn pair_as<M: MulAdd, L: Lane, const D: usize>(
         rho_i: L,
         rho_j: L,
         _: LVec<L, D>,
@@ -102,7 +116,7 @@ impl DiffusionTerm for NoDiffusion {
     const ACTIVE: bool = false;
     const NEEDS_GRADIENT: bool = false;
     #[inline(always)]
-    fn pair<L: Lane, const D: usize>(
+    fn pair_as<M: MulAdd, L: Lane, const D: usize>(
         _: L,
         _: L,
         _: LVec<L, D>,

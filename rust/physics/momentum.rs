@@ -16,13 +16,15 @@
 //! `∇_i W_ij V_j (c_visc − (p_i + p_j))`; one along `u_ij` (laminar) is added to it.
 
 use super::viscosity::ViscousTerm;
-use crate::simd::{LVec, Lane};
+use crate::simd::{LVec, Lane, MulAdd};
 
 /// One neighbour's pressure and viscous force, before the division by `ρ_i`:
-/// `∇_i W_ij V_j (c_visc − (p_i + p_j)) [+ f_visc ∥ u_ij]`, given `gwv = ∇_i W_ij V_j`,
-/// `u_ij`, `r_ij`, `|r_ij|²` and `fv = (W'/r) V_j`.
+/// `∇_i W_ij V_j (c_visc − (p_i + p_j)) [+ c_u u_ij]`, given `gwv = ∇_i W_ij V_j`,
+/// `u_ij`, `r_ij`, `|r_ij|²` and `fv = (W'/r) V_j`; the part along `u_ij` is added as
+/// `M::mul_add(u_ij, c_u, f)` per component ([`MulAdd`]), as are the viscous dot products.
 #[inline(always)]
-pub fn pair_force<L: Lane, const D: usize, V: ViscousTerm>(
+#[allow(clippy::too_many_arguments)]
+pub fn pair_force<M: MulAdd, L: Lane, const D: usize, V: ViscousTerm>(
     visc: &V,
     gwv: LVec<L, D>,
     p_i: L,
@@ -32,9 +34,10 @@ pub fn pair_force<L: Lane, const D: usize, V: ViscousTerm>(
     r2: L,
     fv: L,
 ) -> LVec<L, D> {
-    let f = gwv * (visc.along_gradient(u_ij, r_ij, r2) - (p_i + p_j));
+    let f = gwv * (visc.along_gradient_as::<M, L, D>(u_ij, r_ij, r2) - (p_i + p_j));
     if V::ALONG_VELOCITY {
-        f + visc.along_velocity(u_ij, r2, fv)
+        let c_u = visc.velocity_coefficient(r2, fv);
+        LVec(std::array::from_fn(|k| M::mul_add(u_ij.0[k], c_u, f.0[k])))
     } else {
         f
     }
@@ -96,8 +99,10 @@ mod tests {
             let fv = k.derivative_over_r_inside(r2.sqrt()) * vj;
             let gwv = r_ij * fv;
             let u_ij = v(ui) - v(uj);
-            let fa = pair_force(&art, gwv, pi, pj, u_ij, r_ij, r2, fv);
-            let fl = pair_force(&lam, gwv, pi, pj, u_ij, r_ij, r2, fv);
+            let fa =
+                pair_force::<crate::simd::Separate, _, 3, _>(&art, gwv, pi, pj, u_ij, r_ij, r2, fv);
+            let fl =
+                pair_force::<crate::simd::Separate, _, 3, _>(&lam, gwv, pi, pj, u_ij, r_ij, r2, fv);
             let d = Antuono::pair(rhoi, rhoj, v(hgi), v(hgj), r_ij, fv);
             (r2, fa, fl, d)
         };

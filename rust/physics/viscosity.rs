@@ -30,7 +30,7 @@
 //! no-slip walls the wall particles enter with `ũ_w`, as for the artificial viscosity.
 
 use crate::math::Real;
-use crate::simd::{LVec, Lane};
+use crate::simd::{LVec, Lane, MulAdd, Separate};
 
 /// The guard `ε` in `|r_ij|² + ε h²`.
 pub const EPSILON: Real = 0.01;
@@ -38,23 +38,55 @@ pub const EPSILON: Real = 0.01;
 /// `π_ij` for `u_ji = u_j − u_i`, `r_ji = r_j − r_i` (equally `u_ij`, `r_ij`).
 #[inline(always)]
 pub fn pi_ij<L: Lane, const D: usize>(u_ji: LVec<L, D>, r_ji: LVec<L, D>, r2: L, eps_h2: L) -> L {
-    u_ji.dot(r_ji) / (r2 + eps_h2)
+    pi_ij_as::<Separate, L, D>(u_ji, r_ji, r2, eps_h2)
+}
+
+/// [`pi_ij`] with the dot product's multiply–adds in the arithmetic `M` ([`MulAdd`]).
+#[inline(always)]
+pub fn pi_ij_as<M: MulAdd, L: Lane, const D: usize>(
+    u_ji: LVec<L, D>,
+    r_ji: LVec<L, D>,
+    r2: L,
+    eps_h2: L,
+) -> L {
+    u_ji.dot_as::<M>(r_ji) / (r2 + eps_h2)
 }
 
 /// A viscous pair term, split by direction (see [`super::momentum::pair_force`]).
 pub trait ViscousTerm: Copy + Send + Sync {
     /// Whether the term has a part along `u_ij` ([`ViscousTerm::along_velocity`]).
     const ALONG_VELOCITY: bool;
-    /// The coefficient `c` of the viscous force `c ∇_i W_ij V_j` (before `÷ ρ_i`).
+    /// The coefficient `c` of the viscous force `c ∇_i W_ij V_j` (before `÷ ρ_i`)
+    /// ([`ViscousTerm::along_gradient_as`] with [`Separate`] multiply–adds).
+    #[inline(always)]
     fn along_gradient<L: Lane, const D: usize>(
         &self,
         u_ij: LVec<L, D>,
         r_ij: LVec<L, D>,
         r2: L,
+    ) -> L {
+        self.along_gradient_as::<Separate, L, D>(u_ij, r_ij, r2)
+    }
+    /// [`ViscousTerm::along_gradient`] with its multiply–adds in the arithmetic `M`.
+    fn along_gradient_as<M: MulAdd, L: Lane, const D: usize>(
+        &self,
+        u_ij: LVec<L, D>,
+        r_ij: LVec<L, D>,
+        r2: L,
     ) -> L;
-    /// The viscous force along `u_ij` (before `÷ ρ_i`), given `fv = (W'/r) V_j`.
-    fn along_velocity<L: Lane, const D: usize>(&self, u_ij: LVec<L, D>, r2: L, fv: L)
-        -> LVec<L, D>;
+    /// The coefficient `c_u` of the viscous force `c_u u_ij` (before `÷ ρ_i`), given
+    /// `fv = (W'/r) V_j` (zero where [`ViscousTerm::ALONG_VELOCITY`] is false).
+    fn velocity_coefficient<L: Lane>(&self, r2: L, fv: L) -> L;
+    /// The viscous force along `u_ij`, `c_u u_ij` (before `÷ ρ_i`).
+    #[inline(always)]
+    fn along_velocity<L: Lane, const D: usize>(
+        &self,
+        u_ij: LVec<L, D>,
+        r2: L,
+        fv: L,
+    ) -> LVec<L, D> {
+        u_ij * self.velocity_coefficient(r2, fv)
+    }
 }
 
 /// No viscous interaction (wall pairs with free slip).
@@ -64,12 +96,17 @@ pub struct Inviscid;
 impl ViscousTerm for Inviscid {
     const ALONG_VELOCITY: bool = false;
     #[inline(always)]
-    fn along_gradient<L: Lane, const D: usize>(&self, _: LVec<L, D>, _: LVec<L, D>, _: L) -> L {
+    fn along_gradient_as<M: MulAdd, L: Lane, const D: usize>(
+        &self,
+        _: LVec<L, D>,
+        _: LVec<L, D>,
+        _: L,
+    ) -> L {
         L::splat(0.0)
     }
     #[inline(always)]
-    fn along_velocity<L: Lane, const D: usize>(&self, _: LVec<L, D>, _: L, _: L) -> LVec<L, D> {
-        LVec::splat(0.0)
+    fn velocity_coefficient<L: Lane>(&self, _: L, _: L) -> L {
+        L::splat(0.0)
     }
 }
 
@@ -95,17 +132,17 @@ impl Artificial {
 impl ViscousTerm for Artificial {
     const ALONG_VELOCITY: bool = false;
     #[inline(always)]
-    fn along_gradient<L: Lane, const D: usize>(
+    fn along_gradient_as<M: MulAdd, L: Lane, const D: usize>(
         &self,
         u_ij: LVec<L, D>,
         r_ij: LVec<L, D>,
         r2: L,
     ) -> L {
-        L::splat(self.coef) * pi_ij(u_ij, r_ij, r2, L::splat(self.eps_h2))
+        L::splat(self.coef) * pi_ij_as::<M, L, D>(u_ij, r_ij, r2, L::splat(self.eps_h2))
     }
     #[inline(always)]
-    fn along_velocity<L: Lane, const D: usize>(&self, _: LVec<L, D>, _: L, _: L) -> LVec<L, D> {
-        LVec::splat(0.0)
+    fn velocity_coefficient<L: Lane>(&self, _: L, _: L) -> L {
+        L::splat(0.0)
     }
 }
 
@@ -132,17 +169,17 @@ impl Laminar {
 impl ViscousTerm for Laminar {
     const ALONG_VELOCITY: bool = true;
     #[inline(always)]
-    fn along_gradient<L: Lane, const D: usize>(&self, _: LVec<L, D>, _: LVec<L, D>, _: L) -> L {
+    fn along_gradient_as<M: MulAdd, L: Lane, const D: usize>(
+        &self,
+        _: LVec<L, D>,
+        _: LVec<L, D>,
+        _: L,
+    ) -> L {
         L::splat(0.0)
     }
     #[inline(always)]
-    fn along_velocity<L: Lane, const D: usize>(
-        &self,
-        u_ij: LVec<L, D>,
-        r2: L,
-        fv: L,
-    ) -> LVec<L, D> {
-        u_ij * (L::splat(self.two_mu) * fv * r2 / (r2 + L::splat(self.eps_h2)))
+    fn velocity_coefficient<L: Lane>(&self, r2: L, fv: L) -> L {
+        L::splat(self.two_mu) * fv * r2 / (r2 + L::splat(self.eps_h2))
     }
 }
 

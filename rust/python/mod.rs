@@ -1320,8 +1320,9 @@ fn _panic_for_test(message: String) -> PyResult<()> {
     guarded(|| panic!("{message}"))
 }
 
-/// The neighbour loop simulations run by default: `"avx2"` or `"scalar"` (`"avx512"` only on
-/// request, `Simulation.set_simd`; results are bitwise the same either way; see `rsph::lanes`).
+/// The neighbour loop simulations run by default (with `multiply_add = "separate"`, the
+/// default): `"avx2"` or `"scalar"` (`"avx512"` only on request, `Simulation.set_simd`;
+/// results are bitwise the same either way; see `rsph::lanes`).
 #[pyfunction]
 fn simd() -> &'static str {
     crate::lanes::Isa::detect().name()

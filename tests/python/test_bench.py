@@ -90,3 +90,24 @@ def test_bench_refuses_an_unknown_loop(capsys: pytest.CaptureFixture[str]) -> No
     assert main(["bench", "--dx", "0.02", "--steps", "3", "--simd", "sse9"]) == 2
     err = capsys.readouterr().err
     assert "simd: got 'sse9'; allowed values are 'avx512', 'avx2' and 'scalar'" in err
+
+
+def test_bench_times_fused_loops_on_a_second_simulation(capsys: pytest.CaptureFixture[str]) -> None:
+    base = next(name for name in ("avx2", "scalar") if _cpu_runs(name))
+    loops = [f"{base}+fma", base]
+    argv = ["bench", "--dx", "0.02", "--steps", "3", "--threads", "1", "--rounds", "2"]
+    assert main([*argv, "--simd", ",".join(loops), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert list(r["loops"]) == loops and r["simd"] == loops[0]
+    assert r["multiply_add"] == "fused"
+    assert all(len(lp["rounds"]) == 2 for lp in r["loops"].values())
+    # the top-level figures are the first loop's: its simulation (multiply_add = "fused")
+    # took the warm-up and 2 rounds of 3 steps, the separate one the same on its own
+    sim = rsph.scenarios.get("single", dx=0.02, multiply_add="fused").build(threads=1)
+    sim.step(r["warmup_steps"] + 2 * 3)
+    assert r["simulated_time_s"] == sim.time
+
+
+def test_bench_refuses_a_malformed_fused_loop(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--dx", "0.02", "--steps", "3", "--simd", "avx2+fmax"]) == 2
+    assert "simd: got 'avx2+fmax'" in capsys.readouterr().err

@@ -31,6 +31,7 @@ def test_schema_rows_are_complete_and_defaults_are_the_solvers():
         "wall_model",
         "integrator",
         "shifting",
+        "multiply_add",
     }
     want = {
         "kernel": "wendland_c2",
@@ -39,6 +40,7 @@ def test_schema_rows_are_complete_and_defaults_are_the_solvers():
         "wall_model": "adami",
         "integrator": "rk4",
         "shifting": "none",
+        "multiply_add": "separate",
         "mu": 1e-3,
         "cfl": None,
         "cfl_force": None,
@@ -170,6 +172,33 @@ def test_cli_selectors_reach_meta_json_and_bad_ones_are_refused(tmp_path, capsys
     assert code == 1
     assert "kernel: got 'cubic'; allowed values are 'wendland_c2' and 'wendland_c4'" in err
     assert not (tmp_path / "b" / "meta.json").exists()
+
+
+def test_fused_multiply_add_is_recorded_and_loop_independent(tmp_path, capsys):
+    # multiply_add changes results (a physics parameter): meta.json records it, and within it
+    # every neighbour loop this CPU runs gives the same bits
+    out = tmp_path / "run"
+    argv = ["run", "single", "--dx", "0.02", "--t-end", "0.002", "--out", str(out)]
+    assert main([*argv, "--threads", "1", "--quiet", "--set", "multiply_add=fused"]) == 0
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["parameters"]["multiply_add"] == "fused"
+    assert meta["scenario"]["multiply_add"] == "fused"
+    assert SCHEMA["multiply_add"]["group"] == "physics"
+    states = {}
+    for arith in ("separate", "fused"):
+        for loop in ("scalar", "avx2", "avx512"):
+            sim = get("single", dx=0.02, multiply_add=arith).build(threads=1)
+            try:
+                sim.set_simd(loop)
+            except rsph.ConfigError:
+                continue  # this CPU has no such loop (or no FMA for it)
+            sim.step(10)
+            bits = np.concatenate([sim.positions.ravel(), sim.velocities.ravel(), sim.density])
+            states.setdefault(arith, []).append(bits.view(np.uint64).copy())
+    for arith, runs in states.items():
+        for b in runs[1:]:
+            np.testing.assert_array_equal(b, runs[0], err_msg=arith)
+    assert not np.array_equal(states["fused"][0], states["separate"][0])
 
 
 def test_wall_face_distance_is_the_solvers_and_bitwise_the_formula():

@@ -192,6 +192,74 @@ fn every_neighbour_loop_gives_the_same_bits_on_one_and_two_threads() {
     }
 }
 
+/// `s`'s state and parameters continued with `multiply_add = "fused"` on `threads` threads.
+fn with_fused(s: &rsph::Simulation, threads: usize, rk4: bool) -> rsph::Simulation {
+    let p = rsph::Params {
+        multiply_add: rsph::MultiplyAdd::Fused,
+        integrator: if rk4 {
+            rsph::Integrator::Rk4
+        } else {
+            rsph::Integrator::PredictorCorrector
+        },
+        threads: Some(threads),
+        ..s.params().clone()
+    };
+    rsph::Simulation::new(saved_state(s), p).unwrap()
+}
+
+#[test]
+fn fused_multiply_add_gives_one_state_for_every_loop_and_thread_count() {
+    // multiply_add = "fused": scalar, AVX2 + FMA and AVX-512 loops (those this CPU runs with
+    // it), each on 1 and 2 threads, with both integrators: one state, and not the separate
+    // arithmetic's state (the fused operations are in use), close to it (round-off grows
+    // over 25 steps but stays far below the flow's scales).
+    let dx = 0.01;
+    for rk4 in [false, true] {
+        let mut reference: Option<Vec<u64>> = None;
+        let start = common::small_impact(dx, 1);
+        let mut separate = if rk4 {
+            with_rk4(&start, 1)
+        } else {
+            common::small_impact(dx, 1)
+        };
+        separate.step_n(25).unwrap();
+        for isa in rsph::lanes::Isa::ALL {
+            if !isa.available_for(true) {
+                eprintln!("this CPU has no fused {} loop: not checked", isa.name());
+                continue;
+            }
+            for threads in [1, 2] {
+                let mut s = with_fused(&start, threads, rk4);
+                assert_eq!(s.isa(), rsph::lanes::Isa::detect_for(true));
+                s.set_isa(isa).unwrap();
+                s.step_n(25).unwrap();
+                let bits = state_bits(&s);
+                match &reference {
+                    None => {
+                        assert_ne!(bits, state_bits(&separate), "fused changed no bit");
+                        let (a, b) = (s.velocities(), separate.velocities());
+                        let dv = a
+                            .iter()
+                            .zip(&b)
+                            .map(|(x, y)| (*x - *y).length())
+                            .fold(0.0, f64::max);
+                        let vmax = b.iter().map(|v| v.length()).fold(0.0, f64::max);
+                        // Round-off amplified by 25 steps of a chaotic flow: far below 1e-6
+                        // of the largest speed (measured ~1e-12); a wrong term is O(1).
+                        assert!(dv < 1e-6 * vmax, "fused vs separate: {dv} of {vmax}");
+                        reference = Some(bits);
+                    }
+                    Some(r) => assert!(
+                        *r == bits,
+                        "fused {} loop, {threads} threads, rk4 {rk4}",
+                        isa.name()
+                    ),
+                }
+            }
+        }
+    }
+}
+
 /// The field registry drives the id-order output, the restart and the by-name copies: a
 /// registered field that one of them misses fails here. A run that reorders its storage (every
 /// 7 steps) against one that never does: every field equal in id order (id-order output and

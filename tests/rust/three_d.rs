@@ -276,8 +276,24 @@ fn lane_sums_equal_scalar_sums_bit_for_bit_in_3d() {
             visc,
             diffusion: PhantomData,
         };
-        let g0 = lanes::sums(Isa::Scalar, &k, &rec, &list, me.pos, &g);
-        let f0 = lanes::sums(Isa::Scalar, &k, &rec, &list, me.pos, &f);
+        let g0 = lanes::sums(
+            Isa::Scalar,
+            rsph::simd::Separate,
+            &k,
+            &rec,
+            &list,
+            me.pos,
+            &g,
+        );
+        let f0 = lanes::sums(
+            Isa::Scalar,
+            rsph::simd::Separate,
+            &k,
+            &rec,
+            &list,
+            me.pos,
+            &f,
+        );
         assert_eq!(g0.len(), 9, "6 entries of A_i and 3 of the gradient");
         assert_eq!(f0.len(), 5, "continuity, δ-term and 3 force components");
         assert!(
@@ -285,8 +301,8 @@ fn lane_sums_equal_scalar_sums_bit_for_bit_in_3d() {
             "the test must sum something"
         );
         for &isa in &vector {
-            let g1 = lanes::sums(isa, &k, &rec, &list, me.pos, &g);
-            let f1 = lanes::sums(isa, &k, &rec, &list, me.pos, &f);
+            let g1 = lanes::sums(isa, rsph::simd::Separate, &k, &rec, &list, me.pos, &g);
+            let f1 = lanes::sums(isa, rsph::simd::Separate, &k, &rec, &list, me.pos, &f);
             assert_eq!(
                 g0.map(Real::to_bits),
                 g1.map(Real::to_bits),
