@@ -193,14 +193,14 @@ fn every_neighbour_loop_gives_the_same_bits_on_one_and_two_threads() {
 }
 
 /// `s`'s state and parameters continued with `multiply_add = "fused"` on `threads` threads.
-fn with_fused(s: &rsph::Simulation, threads: usize, rk4: bool) -> rsph::Simulation {
+fn with_fused(
+    s: &rsph::Simulation,
+    threads: usize,
+    integrator: rsph::Integrator,
+) -> rsph::Simulation {
     let p = rsph::Params {
         multiply_add: rsph::MultiplyAdd::Fused,
-        integrator: if rk4 {
-            rsph::Integrator::Rk4
-        } else {
-            rsph::Integrator::PredictorCorrector
-        },
+        integrator,
         threads: Some(threads),
         ..s.params().clone()
     };
@@ -217,11 +217,12 @@ fn fused_multiply_add_gives_one_state_for_every_loop_and_thread_count() {
     for rk4 in [false, true] {
         let mut reference: Option<Vec<u64>> = None;
         let start = common::small_impact(dx, 1);
-        let mut separate = if rk4 {
-            with_rk4(&start, 1)
+        let integrator = if rk4 {
+            rsph::Integrator::Rk4
         } else {
-            common::small_impact(dx, 1)
+            rsph::Integrator::PredictorCorrector
         };
+        let mut separate = with_integrator(&start, integrator, 1);
         separate.step_n(25).unwrap();
         for isa in rsph::lanes::Isa::ALL {
             if !isa.available_for(true) {
@@ -229,7 +230,7 @@ fn fused_multiply_add_gives_one_state_for_every_loop_and_thread_count() {
                 continue;
             }
             for threads in [1, 2] {
-                let mut s = with_fused(&start, threads, rk4);
+                let mut s = with_fused(&start, threads, integrator);
                 assert_eq!(s.isa(), rsph::lanes::Isa::detect_for(true));
                 s.set_isa(isa).unwrap();
                 s.step_n(25).unwrap();
